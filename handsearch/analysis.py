@@ -1,0 +1,226 @@
+"""Analyse a hand: object DOF, idle DOF, uncontrollable motion, actuator subsets.
+
+:func:`analyze` combines the numeric engine (the judge, :mod:`handsearch.numeric`) with
+the description of what it finds (:mod:`handsearch.describe`) and, when available, the
+symbolic reduction (:mod:`handsearch.reduce`), every printed composition checked by
+:func:`handsearch.check.check`.
+
+Examples
+--------
+>>> from handsearch.load import load_hand
+>>> res = analyze(load_hand("search_spaces/hands/2F-2RR.yaml"))
+>>> res.object_dof, res.uncontrollable_dof, res.uncontrollable_motion
+(4, 1, '{R(C1, c1c2)}')
+>>> rep = actuator_sets(load_hand("search_spaces/hands/2F-2RR.yaml"), 3)
+>>> rep.total, len(rep.rigid)
+(4, 0)
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import numeric
+from .check import check
+from .describe import Description, describe
+from .spec import HandSpec
+from .subgroups import Product, Subgroup
+
+__all__ = ["AnalysisResult", "ActuatorReport", "analyze", "actuator_sets"]
+
+
+@dataclass(frozen=True, slots=True)
+class AnalysisResult:
+    """Everything ``handsearch analyze`` reports (see :meth:`to_dict` for the JSON contract)."""
+
+    name: str
+    units: str
+    object_dof: int
+    config_dof: int
+    cgk_mobility: int
+    idle_dof: int
+    reference_singular: bool
+    reference: dict
+    actuated: tuple[str, ...]
+    uncontrollable_dof: int
+    uncontrollable_motion: str
+    uncontrollable_description: str
+    uncontrollable_verdict: str
+    motion: str
+    motion_description: str
+    motion_verdict: str
+    derivation: tuple = ()
+    notes: tuple[str, ...] = ()
+    samples_agree: bool = True
+    graph: object = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "units": self.units,
+            "object_dof": self.object_dof,
+            "cgk_mobility": self.cgk_mobility,
+            "idle_dof": self.idle_dof,
+            "config_dof": self.config_dof,
+            "reference_singular": self.reference_singular,
+            "reference": dict(self.reference),
+            "actuated": list(self.actuated),
+            "uncontrollable_dof": self.uncontrollable_dof,
+            "uncontrollable_motion": self.uncontrollable_motion,
+            "uncontrollable_description": self.uncontrollable_description,
+            "uncontrollable_verdict": self.uncontrollable_verdict,
+            "motion": self.motion,
+            "motion_description": self.motion_description,
+            "motion_verdict": self.motion_verdict,
+            "derivation": [s.to_dict() if hasattr(s, "to_dict") else s for s in self.derivation],
+            "notes": list(self.notes),
+            "samples_agree": self.samples_agree,
+        }
+
+
+def _verify(hand: HandSpec, d: Description, locked=(), seed: int = 0) -> str:
+    """Verdict of a described space: check its subgroup against the finite manifold."""
+    if d.subgroup is None:
+        return "numeric"
+    return check(hand, Product((d.subgroup,)) if d.subgroup.dim else Product(()), seed=seed, locked=locked).verdict
+
+
+def _pick(fig: numeric.NumericFigures, attr: str) -> tuple[np.ndarray, bool]:
+    """Twists to describe: the reference's when it is regular, else a generic sample's."""
+    if not fig.reference_singular:
+        return getattr(fig.reference, attr), True
+    return getattr(fig.generic, attr), False
+
+
+def analyze(hand: HandSpec, seed: int = 0, samples: int = 5, symbolic: bool = True) -> AnalysisResult:
+    """Analyse ``hand``; figures are generic, the reference pose's are reported beside them."""
+    fig = numeric.figures(hand, samples=samples, seed=seed)
+    pts = hand.points()
+    notes: list[str] = []
+    if fig.reference_singular:
+        r, g = fig.reference, fig.generic
+        notes.append(
+            "the reference pose is singular: it gives object DOF "
+            f"{r.object_dof}, idle DOF {r.idle_dof}, uncontrollable DOF {r.uncontrollable_dof}, "
+            f"where generic configurations near it give {g.object_dof}, {g.idle_dof}, {g.uncontrollable_dof}"
+        )
+    if not fig.samples_agree:
+        notes.append("sampled configurations disagree; the figures given are the most frequent ones")
+    cgk = hand.cgk_mobility()
+    if cgk != fig.config_dof:
+        notes.append(
+            f"CGK mobility {cgk} differs from the closed chain's generic mobility {fig.config_dof} "
+            "(dependent constraints or special geometry)"
+        )
+    tw, at_ref = _pick(fig, "object_twists")
+    motion = describe(tw, pts)
+    utw, uref = _pick(fig, "uncontrollable_twists")
+    unc = describe(utw, pts)
+    m_verdict = _verify(hand, motion, seed=seed) if at_ref else "numeric"
+    u_verdict = _verify(hand, unc, locked=hand.actuated, seed=seed) if uref else "numeric"
+    derivation: tuple = ()
+    graph = None
+    motion_text, motion_prose = motion.notation, motion.prose
+    if symbolic:
+        try:
+            from . import reduce as _reduce
+        except ImportError:  # the reduction engine is optional
+            _reduce = None
+        if _reduce is not None:
+            red = _reduce.reduce_hand(hand, figures=fig, seed=seed)
+            motion_text, m_verdict, derivation = red.motion, red.verdict, tuple(red.steps)
+            motion_prose = red.description or motion_prose
+            graph = red.graph
+            if red.uncontrollable is not None:
+                unc = Description(unc.dim, red.uncontrollable, unc.prose, unc.subgroup)
+                u_verdict = red.uncontrollable_verdict
+            notes.extend(red.notes)
+    ref = fig.reference
+    return AnalysisResult(
+        name=hand.name,
+        units=hand.units,
+        object_dof=fig.object_dof,
+        config_dof=fig.config_dof,
+        cgk_mobility=cgk,
+        idle_dof=fig.idle_dof,
+        reference_singular=fig.reference_singular,
+        reference={
+            "object_dof": ref.object_dof,
+            "idle_dof": ref.idle_dof,
+            "config_dof": ref.config_dof,
+            "uncontrollable_dof": ref.uncontrollable_dof,
+        },
+        actuated=hand.actuated,
+        uncontrollable_dof=fig.uncontrollable_dof,
+        uncontrollable_motion=unc.notation,
+        uncontrollable_description=unc.prose,
+        uncontrollable_verdict=u_verdict,
+        motion=motion_text,
+        motion_description=motion_prose,
+        motion_verdict=m_verdict,
+        derivation=derivation,
+        notes=tuple(notes),
+        samples_agree=fig.samples_agree,
+        graph=graph,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class ActuatorReport:
+    """Which K-subsets of the 1-DOF joints make the hand rigid when locked."""
+
+    hand: str
+    size: int
+    total: int
+    rigid: tuple[tuple[str, ...], ...]
+    not_rigid: tuple[dict, ...]
+
+    def to_dict(self) -> dict:
+        return {
+            "hand": self.hand,
+            "size": self.size,
+            "total": self.total,
+            "rigid": [list(r) for r in self.rigid],
+            "not_rigid": [dict(d) for d in self.not_rigid],
+        }
+
+
+def actuator_sets(hand: HandSpec, size: int, seed: int = 0, samples: int = 5) -> ActuatorReport:
+    """Lock every ``size``-subset of the actuable coordinates and report what still moves.
+
+    Figures are generic (the mode over sampled configurations of the closed chain); the
+    motion left is described at the reference pose.
+    """
+    joints = hand.actuable
+    if not 0 <= size <= len(joints):
+        raise ValueError(f"--size must be between 0 and {len(joints)} (the hand's 1-DOF joints), got {size}")
+    model = numeric.build(hand)
+    configs = numeric.sample_configs(model, samples, seed)
+    ref = numeric.reference_config(model)
+    pts = hand.points()
+    rigid, not_rigid = [], []
+    for subset in itertools.combinations(joints, size):
+        dofs = [numeric.figures_at(model, c, locked=subset).uncontrollable_dof for c in configs]
+        dof = max(set(dofs), key=lambda k: (dofs.count(k), k))
+        if dof == 0:
+            rigid.append(subset)
+            continue
+        rf = numeric.figures_at(model, ref, locked=subset)
+        d = describe(rf.uncontrollable_twists, pts) if rf.uncontrollable_dof == dof else None
+        not_rigid.append(
+            {
+                "joints": list(subset),
+                "uncontrollable_dof": dof,
+                "motion": d.notation if d else f"{dof}-dimensional motion (at a generic configuration)",
+                "description": d.prose if d else "",
+            }
+        )
+    return ActuatorReport(hand.name, size, math.comb(len(joints), size), tuple(rigid), tuple(not_rigid))
+
+
+def _unused(_: Subgroup) -> None:  # pragma: no cover - keeps Subgroup import for type hints
+    return None

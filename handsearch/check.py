@@ -1,0 +1,167 @@
+"""Test a claimed composition of the object's motion against the finite manifold.
+
+The question answered: near the reference, is the object's motion set ``M`` *equal* to
+the claimed product ``P`` (an ordered product of subgroups, palm side first)?
+
+* ``P ⊆ M`` is tested by sampling elements ``p = Π exp(t·c_i ξ_i)`` of the claim at
+  shrinking scales ``t`` and solving every limb's inverse kinematics for ``p``;
+* ``M ⊆ P`` by sampling object displacements on the closure manifold at the same scales
+  and solving the claim's parameters for them.
+
+A residual that stays at solver precision at every scale means the containment holds
+for finite displacements; one that shrinks like ``t²`` (or faster) means only the
+tangent spaces agree; one that shrinks like ``t`` means not even they do.  The verdict
+is ``finite`` (both containments finite), ``first-order`` (both at least first order)
+or ``no``.
+
+Examples
+--------
+>>> from handsearch.load import load_hand
+>>> from handsearch.expr import parse
+>>> hand = load_hand("search_spaces/hands/2F-2RR.yaml")
+>>> check(hand, parse("{G(y)}·{R(C1, c1c2)}", hand)).verdict
+'finite'
+>>> r = check(hand, parse("{G(y)}", hand))
+>>> r.verdict, r.contained
+('no', 'finite')
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import numeric, screws
+from .spec import HandSpec
+from .subgroups import Product
+
+__all__ = ["SCALES", "FINITE_TOL", "CheckResult", "check", "check_model", "product_twists", "product_dim"]
+
+SCALES = (0.04, 0.02, 0.01, 0.005)  #: sample sizes (scaled units: radians and lengths / L)
+FINITE_TOL = 1e-8  #: residual (scaled units) below which a sample counts as reached
+ORDER_SLOPE = 1.6  #: log-log slope at or above which a residual counts as O(t²)
+
+
+@dataclass(frozen=True, slots=True)
+class CheckResult:
+    """Outcome of :func:`check` (residuals in scaled units, one value per scale)."""
+
+    motion: str
+    verdict: str
+    contained: str
+    includes: str
+    claimed_dim: int
+    object_dof: int
+    scales: tuple[float, ...]
+    residual_claim_in_motion: tuple[float, ...]
+    residual_motion_in_claim: tuple[float, ...]
+    locked: tuple[str, ...] = field(default=())
+
+    def to_dict(self) -> dict:
+        return {
+            "motion": self.motion,
+            "verdict": self.verdict,
+            "contained": self.contained,
+            "includes": self.includes,
+            "claimed_dim": self.claimed_dim,
+            "object_dof": self.object_dof,
+            "locked": list(self.locked),
+            "residuals": {
+                "scales": list(self.scales),
+                "claim_in_motion": [float(f"{r:.3e}") for r in self.residual_claim_in_motion],
+                "motion_in_claim": [float(f"{r:.3e}") for r in self.residual_motion_in_claim],
+                "units": "scaled (lengths divided by the hand's length scale)",
+            },
+        }
+
+
+def product_twists(model: numeric.Model, product: Product) -> np.ndarray:
+    """The claim as a serial 'virtual limb': its generator twists in order, scaled."""
+    rows = [numeric._scaled(x, model.scale) for block in product.generators() for x in block]
+    return np.array(rows).reshape(-1, 6)
+
+
+def product_dim(twists: np.ndarray, rng: np.random.Generator) -> int:
+    """Generic dimension of the product set (rank at random small parameters)."""
+    if len(twists) == 0:
+        return 0
+    best = 0
+    for _ in range(3):
+        J, _ = numeric.limb_jacobian(twists, 0.3 * rng.standard_normal(len(twists)))
+        best = max(best, numeric._row_basis(J.T).shape[0])
+    return best
+
+
+def _order(res: list[float]) -> str:
+    """``finite``, ``first-order`` or ``no`` from residuals at decreasing scales."""
+    if max(res) < FINITE_TOL:
+        return "finite"
+    a, b = res[-2], res[-1]
+    if b < FINITE_TOL:
+        return "first-order"
+    slope = np.log(max(a, 1e-300) / b) / np.log(SCALES[-2] / SCALES[-1])
+    return "first-order" if slope >= ORDER_SLOPE else "no"
+
+
+def check_model(model: numeric.Model, product: Product, seed: int = 0, directions: int = 6) -> CheckResult:
+    """:func:`check` on a prepared numeric model (locked coordinates already removed)."""
+    rng = np.random.default_rng(seed)
+    ptw = product_twists(model, product)
+    ref = numeric.reference_config(model)
+    A, _ = numeric.closure_matrix(model, ref)
+    K = numeric._kernel(A)
+    obj_dof = numeric.figures_at(model, ref, locked=()).object_dof
+    # claim in motion
+    cdirs = [rng.standard_normal(len(ptw)) for _ in range(directions)] if len(ptw) else []
+    cdirs = [c / np.linalg.norm(c) for c in cdirs]
+    # motion in claim: tangent directions that move the object
+    mdirs = []
+    for _ in range(directions):
+        if K.shape[1] == 0:
+            break
+        d = K @ rng.standard_normal(K.shape[1])
+        nobj = np.linalg.norm(d[model.n :])
+        if nobj > 1e-9:
+            mdirs.append(d / nobj)
+    r_in, r_out = [], []
+    for t in SCALES:
+        worst = 0.0
+        for c in cdirs:
+            g = numeric.fk(ptw, t * c)
+            worst = max(worst, numeric.member_residual(model, g))
+        r_in.append(worst)
+        worst = 0.0
+        for d in mdirs:
+            try:
+                cfg = numeric.project(model, numeric._step(model, ref, t * d))
+            except Exception:  # noqa: BLE001 - a direction that leaves the manifold is skipped
+                continue
+            worst = max(worst, numeric.solve_limb(ptw, cfg.g)[1])
+        r_out.append(worst)
+    contained = _order(r_in)
+    includes = _order(r_out)
+    rank = {"finite": 2, "first-order": 1, "no": 0}
+    verdict = min(contained, includes, key=rank.__getitem__)
+    return CheckResult(
+        motion=str(product),
+        verdict=verdict,
+        contained=contained,
+        includes=includes,
+        claimed_dim=product_dim(ptw, rng),
+        object_dof=obj_dof,
+        scales=SCALES,
+        residual_claim_in_motion=tuple(r_in),
+        residual_motion_in_claim=tuple(r_out),
+    )
+
+
+def check(hand: HandSpec, product: Product, seed: int = 0, locked=(), directions: int = 6) -> CheckResult:
+    """Is the object's motion set near the reference equal to ``product``?
+
+    ``locked`` joint coordinates are held at their reference values first, so
+    ``check(hand, P, locked=hand.actuated)`` tests a claim about the uncontrollable motion.
+    """
+    model = numeric.build(hand, locked=locked)
+    res = check_model(model, product, seed=seed, directions=directions)
+    return CheckResult(**{**{f: getattr(res, f) for f in res.__slots__}, "locked": tuple(locked)})

@@ -1,0 +1,57 @@
+"""Exceptions of handsearch.
+
+Every error a user can cause is a :class:`HandsearchError`; the CLI prints its
+message on one line and exits with code 2.  Spec errors name the file and the
+key path of the offending value, and state the rule that was broken.
+
+Examples
+--------
+>>> e = SpecError("hand.yaml", "fingers[1].joints[0].axis", "must be a non-zero 3-vector, got [0, 0, 0]")
+>>> str(e)
+'hand.yaml: fingers[1].joints[0].axis: must be a non-zero 3-vector, got [0, 0, 0]'
+>>> isinstance(e, ValueError)
+True
+"""
+
+from __future__ import annotations
+
+__all__ = ["HandsearchError", "SpecError", "ExpressionError", "NumericError"]
+
+
+class HandsearchError(Exception):
+    """Base class of every error handsearch raises on purpose."""
+
+
+class SpecError(HandsearchError, ValueError):
+    """A hand or design-space file breaks a rule of its schema.
+
+    Parameters
+    ----------
+    source : str
+        File name (or ``"<memory>"`` for specs built in code).
+    key : str
+        Key path inside the file, e.g. ``fingers[0].joints[1].axis``; may be empty.
+    rule : str
+        The rule that was broken, phrased as "must ..., got ...".
+    """
+
+    def __init__(self, source: str, key: str, rule: str) -> None:
+        self.source = source
+        self.key = key
+        self.rule = rule
+        super().__init__(source, key, rule)
+
+    def __str__(self) -> str:
+        where = f"{self.source}: {self.key}: " if self.key else f"{self.source}: "
+        return where + self.rule
+
+    def __reduce__(self):  # errors must pickle: trials run in worker processes
+        return (type(self), (self.source, self.key, self.rule))
+
+
+class ExpressionError(HandsearchError, ValueError):
+    """A motion expression such as ``{G(y)}·{R(C1, c1c2)}`` cannot be parsed or resolved."""
+
+
+class NumericError(HandsearchError, RuntimeError):
+    """The numeric engine could not reach the closure manifold (Newton did not converge)."""

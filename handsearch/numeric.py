@@ -1,0 +1,368 @@
+"""The numeric engine (the judge): figures on the closure manifold, finite membership.
+
+Each limb (finger joints followed by its contact pair) is a product of exponentials
+``F_i(θ_i) = Π exp(ξ_j θ_j)`` of unit twists taken at the reference pose.  A
+configuration is ``(θ, g)`` with ``F_i(θ_i) = g`` for every limb, ``g`` the object's
+displacement from its reference pose (palm frame).  The closure manifold ``𝒞`` is the
+set of such configurations; the object's motion set is its image ``{g}``.
+
+Figures are taken at *generic* configurations: random steps along the tangent of 𝒞
+from the reference, projected back onto 𝒞 by Newton's method (minimal-norm steps).
+The reference pose is evaluated too, and reported as singular when its figures differ.
+
+All work is in scaled units: lengths are divided by the hand's length scale ``L``
+(largest distance between named points), so twists, residuals and tolerances are
+dimensionless; a residual of ``1e-9`` means ``1e-9·L``.
+
+Examples
+--------
+>>> from handsearch.load import load_hand
+>>> fig = figures(load_hand("search_spaces/hands/2F-2RR.yaml"))
+>>> fig.object_dof, fig.uncontrollable_dof, fig.idle_dof, fig.reference_singular
+(4, 1, 0, False)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import screws
+from .errors import NumericError
+from .spec import HandSpec
+
+__all__ = [
+    "RANK_TOL",
+    "NEWTON_TOL",
+    "Model",
+    "Config",
+    "Figures",
+    "NumericFigures",
+    "build",
+    "fk",
+    "limb_jacobian",
+    "closure_matrix",
+    "project",
+    "reference_config",
+    "sample_configs",
+    "figures_at",
+    "figures",
+    "solve_limb",
+    "member_residual",
+    "contains",
+    "to_palm_twists",
+    "to_scaled_displacement",
+]
+
+RANK_TOL = 1e-7  #: singular values below RANK_TOL·max(1, σ_max) count as zero
+NEWTON_TOL = 1e-11  #: closure residual (scaled) accepted as "on the manifold"
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Model:
+    """Scaled screw model of a hand (immutable)."""
+
+    hand: HandSpec
+    scale: float
+    limbs: tuple[np.ndarray, ...]  #: per limb (k_i, 6) scaled unit twists
+    names: tuple[str, ...]  #: variable names, limb by limb (joint then contact coordinates)
+    offsets: tuple[int, ...]  #: start of each limb in θ (len = n_limbs + 1)
+    is_joint: np.ndarray  #: bool mask over θ: True for joint coordinates
+    actuated: np.ndarray  #: indices of actuated coordinates in θ
+
+    @property
+    def n(self) -> int:
+        return self.offsets[-1]
+
+    def index(self, coordinate: str) -> int:
+        return self.names.index(coordinate)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Config:
+    """A configuration ``(θ, g)`` (scaled units)."""
+
+    theta: np.ndarray
+    g: np.ndarray
+    residual: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Figures:
+    """Dimensions at one configuration, and bases of the object's twists (palm units)."""
+
+    config_dof: int
+    object_dof: int
+    idle_dof: int
+    uncontrollable_dof: int
+    object_twists: np.ndarray = field(repr=False, compare=False)
+    uncontrollable_twists: np.ndarray = field(repr=False, compare=False)
+    locked: tuple[str, ...] = field(default=(), compare=False)
+
+    def key(self) -> tuple[int, int, int, int]:
+        return (self.config_dof, self.object_dof, self.idle_dof, self.uncontrollable_dof)
+
+
+@dataclass(frozen=True, slots=True)
+class NumericFigures:
+    """Generic figures (the answer) beside the reference pose's."""
+
+    generic: Figures
+    reference: Figures
+    samples: tuple[Figures, ...] = field(repr=False)
+    configs: tuple[Config, ...] = field(repr=False, compare=False)
+
+    object_dof = property(lambda s: s.generic.object_dof)
+    config_dof = property(lambda s: s.generic.config_dof)
+    idle_dof = property(lambda s: s.generic.idle_dof)
+    uncontrollable_dof = property(lambda s: s.generic.uncontrollable_dof)
+
+    @property
+    def reference_singular(self) -> bool:
+        """The reference pose gives other figures than generic configurations near it."""
+        return self.reference.key() != self.generic.key()
+
+    @property
+    def samples_agree(self) -> bool:
+        return all(f.key() == self.generic.key() for f in self.samples)
+
+
+# ----------------------------------------------------------------------------- model
+def _scaled(xi: np.ndarray, L: float) -> np.ndarray:
+    out = np.array(xi, dtype=float)
+    if np.linalg.norm(out[:3]) > 1e-12:
+        out[3:] /= L
+    else:
+        out[3:] /= np.linalg.norm(out[3:])
+    return out
+
+
+def build(hand: HandSpec, locked=()) -> Model:
+    """Scaled screw model of ``hand``; ``locked`` joint coordinates are held at the reference.
+
+    Holding a coordinate at its reference value removes its twist from the limb, so the
+    model with ``locked = hand.actuated`` describes the motions left uncontrollable.
+    """
+    L = hand.length_scale()
+    locked = set(locked)
+    unknown = locked - set(hand.coordinates)
+    if unknown:
+        raise ValueError(f"cannot lock unknown joint coordinates {sorted(unknown)}")
+    limbs, names, offsets, mask = [], [], [0], []
+    for f in hand.fingers:
+        keep = [c not in locked for c in f.coordinates] + [True] * len(f.contact.coordinates)
+        tw = np.array([_scaled(x, L) for x, k in zip(f.limb_twists(), keep) if k]).reshape(-1, 6)
+        limbs.append(tw)
+        kept = [c for c in f.coordinates if c not in locked]
+        names += kept + list(f.contact.coordinates)
+        mask += [True] * len(kept) + [False] * len(f.contact.coordinates)
+        offsets.append(offsets[-1] + len(tw))
+    act = np.array([names.index(a) for a in hand.actuated if a not in locked], dtype=int)
+    return Model(hand, L, tuple(limbs), tuple(names), tuple(offsets), np.array(mask, bool), act)
+
+
+def fk(twists: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Product of exponentials ``Π exp(ξ_j θ_j)``."""
+    g = np.eye(4)
+    for xi, t in zip(twists, theta):
+        g = g @ screws.exp6(xi * t)
+    return g
+
+
+def limb_jacobian(twists: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Spatial Jacobian ``(6, k)`` of a limb and its end displacement."""
+    g = np.eye(4)
+    J = np.zeros((6, len(twists)))
+    for j, (xi, t) in enumerate(zip(twists, theta)):
+        J[:, j] = screws.adjoint(g) @ xi
+        g = g @ screws.exp6(xi * t)
+    return J, g
+
+
+def closure_matrix(model: Model, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
+    """Jacobian ``A`` (6m × (n+6)) of the closure equations and their residual ``r``.
+
+    Columns: θ, then the object's spatial twist δ.  Row block i: ``J_i dθ_i − δ``.
+    """
+    m = len(model.limbs)
+    A = np.zeros((6 * m, model.n + 6))
+    r = np.zeros(6 * m)
+    ginv = screws.inv(cfg.g)
+    for i, tw in enumerate(model.limbs):
+        a, b = model.offsets[i], model.offsets[i + 1]
+        J, gi = limb_jacobian(tw, cfg.theta[a:b])
+        A[6 * i : 6 * i + 6, a:b] = J
+        A[6 * i : 6 * i + 6, model.n :] = -np.eye(6)
+        r[6 * i : 6 * i + 6] = screws.log6(gi @ ginv)
+    return A, r
+
+
+def _step(model: Model, cfg: Config, dx: np.ndarray) -> Config:
+    theta = cfg.theta + dx[: model.n]
+    g = screws.exp6(dx[model.n :]) @ cfg.g
+    return Config(theta, g)
+
+
+def project(model: Model, cfg: Config, max_iter: int = 60) -> Config:
+    """Newton projection onto the closure manifold (minimal-norm corrections)."""
+    for _ in range(max_iter):
+        A, r = closure_matrix(model, cfg)
+        res = float(np.abs(r).max()) if r.size else 0.0
+        if res < NEWTON_TOL:
+            return Config(cfg.theta, cfg.g, res)
+        dx = -np.linalg.lstsq(A, r, rcond=None)[0]
+        cfg = _step(model, cfg, dx)
+    A, r = closure_matrix(model, cfg)
+    res = float(np.abs(r).max()) if r.size else 0.0
+    if res < 1e3 * NEWTON_TOL:
+        return Config(cfg.theta, cfg.g, res)
+    raise NumericError(f"{model.hand.source}: Newton did not reach the closure manifold (residual {res:.2e})")
+
+
+def reference_config(model: Model) -> Config:
+    return Config(np.zeros(model.n), np.eye(4), 0.0)
+
+
+def _kernel(A: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (columns) of the null space of ``A``."""
+    n = A.shape[1]
+    if A.shape[0] == 0:
+        return np.eye(n)
+    _, s, Vt = np.linalg.svd(A, full_matrices=True)
+    rank = int(np.sum(s > RANK_TOL * max(1.0, s[0] if s.size else 0.0)))
+    return Vt[rank:].T
+
+
+def _row_basis(M: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (rows) of the row space of ``M``."""
+    if M.size == 0:
+        return np.zeros((0, M.shape[1] if M.ndim == 2 else 6))
+    _, s, Vt = np.linalg.svd(M, full_matrices=False)
+    rank = int(np.sum(s > RANK_TOL * max(1.0, s[0])))
+    return Vt[:rank]
+
+
+def to_palm_twists(model: Model, tw: np.ndarray) -> np.ndarray:
+    """Scaled twists (rows) to palm units (linear parts times ``L``)."""
+    out = np.array(tw, dtype=float).reshape(-1, 6)
+    out[:, 3:] *= model.scale
+    return out
+
+
+def figures_at(model: Model, cfg: Config, locked=None) -> Figures:
+    """Dimensions at a configuration on 𝒞; ``locked`` coordinates (default: actuated) held."""
+    A, _ = closure_matrix(model, cfg)
+    K = _kernel(A)
+    obj = _row_basis(K[model.n :].T)
+    idx = model.actuated if locked is None else np.array([model.index(c) for c in locked], int)
+    lock_rows = np.zeros((len(idx), model.n + 6))
+    lock_rows[np.arange(len(idx)), idx] = 1.0
+    KL = _kernel(np.vstack([A, lock_rows]))
+    unc = _row_basis(KL[model.n :].T)
+    names = tuple(model.names[i] for i in idx)
+    return Figures(
+        config_dof=K.shape[1],
+        object_dof=obj.shape[0],
+        idle_dof=K.shape[1] - obj.shape[0],
+        uncontrollable_dof=unc.shape[0],
+        object_twists=to_palm_twists(model, obj),
+        uncontrollable_twists=to_palm_twists(model, unc),
+        locked=names,
+    )
+
+
+def sample_configs(
+    model: Model, samples: int = 5, seed: int = 0, step: float = 0.12, walk: int = 3
+) -> tuple[Config, ...]:
+    """Generic configurations on 𝒞 near the reference (seeded random tangent walks)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(samples):
+        cfg = reference_config(model)
+        for _ in range(walk):
+            A, _ = closure_matrix(model, cfg)
+            K = _kernel(A)
+            if K.shape[1] == 0:
+                break
+            d = K @ rng.standard_normal(K.shape[1])
+            d *= step / max(np.linalg.norm(d), 1e-300)
+            for _shrink in range(6):
+                try:
+                    cfg = project(model, _step(model, cfg, d))
+                    break
+                except NumericError:
+                    d = d / 2
+        out.append(cfg)
+    return tuple(out)
+
+
+def figures(hand: HandSpec, samples: int = 5, seed: int = 0, locked=None) -> NumericFigures:
+    """Generic figures of ``hand`` (the mode over sampled configurations) and the reference's."""
+    model = build(hand)
+    configs = sample_configs(model, samples, seed)
+    per = tuple(figures_at(model, c, locked) for c in configs)
+    ref = figures_at(model, reference_config(model), locked)
+    keys = [f.key() for f in per]
+    best = max(set(keys), key=lambda k: (keys.count(k), k[1]))
+    generic = per[keys.index(best)]
+    return NumericFigures(generic=generic, reference=ref, samples=per, configs=configs)
+
+
+# ------------------------------------------------------------------------ membership
+def solve_limb(
+    twists: np.ndarray, g: np.ndarray, theta0=None, max_iter: int = 200
+) -> tuple[np.ndarray, float]:
+    """Local inverse kinematics ``Π exp(ξ_j θ_j) = g`` by Levenberg–Marquardt.
+
+    Returns the parameters found and the residual ``|log(F(θ) g⁻¹)|`` (scaled units).
+    """
+    k = len(twists)
+    theta = np.zeros(k) if theta0 is None else np.array(theta0, dtype=float)
+    ginv = screws.inv(g)
+    if k == 0:
+        return theta, float(np.linalg.norm(screws.log6(ginv)))
+    lam = 1e-6
+    J, gi = limb_jacobian(twists, theta)
+    r = screws.log6(gi @ ginv)
+    cost = float(r @ r)
+    for _ in range(max_iter):
+        if cost < 1e-28:
+            break
+        H = J.T @ J
+        gvec = J.T @ r
+        dtheta = -np.linalg.solve(H + lam * (np.eye(k) + np.diag(np.diag(H))), gvec)
+        J2, gi2 = limb_jacobian(twists, theta + dtheta)
+        r2 = screws.log6(gi2 @ ginv)
+        c2 = float(r2 @ r2)
+        if c2 < cost:
+            theta, J, r, cost = theta + dtheta, J2, r2, c2
+            lam = max(lam / 10, 1e-12)
+            if np.linalg.norm(dtheta) < 1e-15:
+                break
+        else:
+            lam *= 10
+            if lam > 1e8:
+                break
+    return theta, float(np.sqrt(cost))
+
+
+def member_residual(model: Model, g: np.ndarray) -> float:
+    """Largest limb residual of reaching object displacement ``g`` (scaled units)."""
+    return max(solve_limb(tw, g)[1] for tw in model.limbs)
+
+
+def to_scaled_displacement(model: Model, g) -> np.ndarray:
+    out = np.array(g, dtype=float)
+    out[:3, 3] = out[:3, 3] / model.scale
+    return out
+
+
+def contains(hand: HandSpec, g, tol: float = 1e-8) -> tuple[bool, float]:
+    """Finite membership: can the object reach displacement ``g`` (4x4, palm units)?
+
+    A local test near the reference (every limb solved from its reference pose).
+    """
+    model = build(hand)
+    res = member_residual(model, to_scaled_displacement(model, g))
+    return res < tol, res
