@@ -32,11 +32,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import numeric, screws
+from . import numeric
+from .errors import NumericError
 from .spec import HandSpec
 from .subgroups import Product
 
-__all__ = ["SCALES", "FINITE_TOL", "CheckResult", "check", "check_model", "product_twists", "product_dim"]
+__all__ = ["FINITE_TOL", "SCALES", "CheckResult", "check", "check_model", "product_dim", "product_twists"]
 
 SCALES = (0.04, 0.02, 0.01, 0.005)  #: sample sizes (scaled units: radians and lengths / L)
 FINITE_TOL = 1e-8  #: residual (scaled units) below which a sample counts as reached
@@ -135,7 +136,7 @@ def check_model(model: numeric.Model, product: Product, seed: int = 0, direction
         for d in mdirs:
             try:
                 cfg = numeric.project(model, numeric._step(model, ref, t * d))
-            except Exception:  # noqa: BLE001 - a direction that leaves the manifold is skipped
+            except NumericError:  # a direction that leaves the manifold is skipped
                 continue
             worst = max(worst, numeric.solve_limb(ptw, cfg.g)[1])
         r_out.append(worst)

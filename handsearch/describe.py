@@ -131,7 +131,7 @@ def describe(twists, points: dict) -> Description:
     if s is not None:
         return Description(k, str(s), _prose(s), s)
     # translations inside the span, then the rest
-    U, sv, Vt = np.linalg.svd(tw[:, :3].T, full_matrices=True)
+    _, sv, Vt = np.linalg.svd(tw[:, :3].T, full_matrices=True)
     null = Vt[int(np.sum(sv > 1e-9)):]  # coefficient combos with zero rotation
     parts = []
     trans = null @ tw if len(null) else np.zeros((0, 6))

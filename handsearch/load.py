@@ -53,15 +53,15 @@ from .spec import (
 )
 
 __all__ = [
+    "NAME_RE",
+    "dump_hand",
+    "hand_to_dict",
     "load_hand",
     "loads",
-    "read_mapping",
+    "parse_axis",
     "parse_number",
     "parse_vector",
-    "parse_axis",
-    "hand_to_dict",
-    "dump_hand",
-    "NAME_RE",
+    "read_mapping",
 ]
 
 NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -83,7 +83,10 @@ class _ExactLoader(yaml.SafeLoader):
 
 
 def _float_as_decimal(loader, node):
-    return _Decimal(loader.construct_scalar(node))
+    text = loader.construct_scalar(node)
+    if text.strip().lower().lstrip("+-") in (".nan", ".inf"):
+        return loader.construct_yaml_float(node)  # NaN / inf: rejected as not finite later
+    return _Decimal(text)
 
 
 class _Decimal(str):
@@ -114,7 +117,7 @@ def parse_text(text: str, source: str, toml: bool = False) -> dict[str, Any]:
             raise SpecError(source, "", f"is not valid TOML: {exc}") from None
     else:
         try:
-            data = yaml.load(text, Loader=_ExactLoader)  # noqa: S506 - safe loader subclass
+            data = yaml.load(text, Loader=_ExactLoader)
         except yaml.YAMLError as exc:
             msg = " ".join(str(exc).split())
             raise SpecError(source, "", f"is not valid YAML: {msg}") from None
