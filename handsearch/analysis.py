@@ -30,7 +30,7 @@ from .describe import Description, describe
 from .spec import HandSpec
 from .subgroups import Product, Subgroup
 
-__all__ = ["AnalysisResult", "ActuatorReport", "analyze", "actuator_sets"]
+__all__ = ["ActuatorReport", "AnalysisResult", "actuator_sets", "analyze"]
 
 
 @dataclass(frozen=True, slots=True)

@@ -22,7 +22,7 @@ import sys
 from . import __version__
 from .errors import HandsearchError
 
-__all__ = ["main", "build_parser"]
+__all__ = ["build_parser", "main"]
 
 
 def _hand(path: str):
@@ -198,6 +198,11 @@ def main(argv: list[str] | None = None) -> int:
     except HandsearchError as exc:
         print(f"handsearch: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into `head` and the like
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print("handsearch: interrupted", file=sys.stderr)
         return 130

@@ -15,7 +15,7 @@ True
 
 from __future__ import annotations
 
-__all__ = ["HandsearchError", "SpecError", "ExpressionError", "NumericError"]
+__all__ = ["ExpressionError", "HandsearchError", "NumericError", "SpecError"]
 
 
 class HandsearchError(Exception):

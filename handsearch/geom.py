@@ -22,23 +22,23 @@ import numpy as np
 
 __all__ = [
     "TOL",
-    "vec",
     "add",
-    "sub",
-    "scale",
-    "dot",
+    "canonical_direction",
     "cross",
-    "norm2",
+    "dot",
+    "fmt_num",
+    "foot_on_line",
     "is_zero",
     "is_zero_vec",
+    "norm2",
+    "on_line",
     "parallel",
     "perpendicular",
-    "canonical_direction",
-    "foot_on_line",
-    "on_line",
     "same_point",
-    "fmt_num",
+    "scale",
+    "sub",
     "to_float",
+    "vec",
 ]
 
 TOL = 1e-9

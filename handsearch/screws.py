@@ -22,17 +22,17 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    "hat3",
-    "rotation_twist",
-    "translation_twist",
-    "screw_twist",
-    "exp6",
-    "log6",
-    "inv",
+    "act",
     "adjoint",
     "bracket",
-    "act",
+    "exp6",
+    "hat3",
+    "inv",
+    "log6",
     "point_velocity",
+    "rotation_twist",
+    "screw_twist",
+    "translation_twist",
 ]
 
 

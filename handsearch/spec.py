@@ -27,15 +27,15 @@ import numpy as np
 from . import screws
 
 __all__ = [
-    "Num",
-    "Vec",
-    "JointType",
-    "ContactType",
-    "Joint",
+    "ACTUABLE_TYPES",
     "Contact",
+    "ContactType",
     "Finger",
     "HandSpec",
-    "ACTUABLE_TYPES",
+    "Joint",
+    "JointType",
+    "Num",
+    "Vec",
 ]
 
 Num = Fraction | float
@@ -232,7 +232,7 @@ class HandSpec:
         d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1).max()
         return float(d) if d > 1e-9 else 1.0
 
-    def subhand(self, finger_names) -> "HandSpec":
+    def subhand(self, finger_names) -> HandSpec:
         """The hand restricted to some fingers (used to check intermediate reductions)."""
         keep = tuple(f for f in self.fingers if f.name in set(finger_names))
         coords = {c for f in keep for c in f.coordinates}
