@@ -81,6 +81,8 @@ def describe_twist(xi, points: dict) -> Description:
     u = w / nw
     pitch = float(w @ v) / nw**2
     p = np.cross(w, v) / nw**2
+    p = np.where(np.abs(p) < 1e-9 * L, 0.0, p)
+    u = np.where(np.abs(u) < 1e-12, 0.0, u) + 0.0  # no negative zeros
     named = _named_on_line(points, p, u, 1e-6 * L)
     order = [n for n in points if n in named and n != "O"] + (["O"] if "O" in named else [])
     exact_u = snap_direction(u)

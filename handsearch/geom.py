@@ -142,7 +142,7 @@ def fmt_num(x) -> str:
         if Fraction(repr(f)) == x and len(repr(f)) <= 8:
             return repr(f)
         return f"{x.numerator}/{x.denominator}"
-    return f"{float(x):.6g}"
+    return f"{float(x) + 0.0:.6g}"  # + 0.0: no "-0"
 
 
 def to_float(a) -> np.ndarray:

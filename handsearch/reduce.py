@@ -595,11 +595,18 @@ def reduce_hand(hand: HandSpec, figures=None, seed: int = 0) -> Reduction:
     motion = final.text if final.factors is not None else final.text
     if final.factors is None:
         verdict = "numeric"
-    desc = ""
-    if final.factors:
-        from .describe import _prose
+    from .describe import _prose, describe_twist
 
+    if final.factors:
         desc = ", then ".join(_prose(f) for f in final.factors)
+    else:
+        dim, tangent = _subhand_dim_and_tangent(ctx, [f.name for f in hand.fingers])
+        gens = numeric.to_palm_twists(numeric.build(hand), tangent)
+        desc = (
+            f"numeric description: dimension {dim}; largest subgroups found acting on the left {final.left} "
+            f"and on the right {final.right}; tangent at the reference spanned by: "
+            + "; ".join(describe_twist(t, hand.points()).prose for t in gens)
+        )
     return Reduction(
         motion=motion,
         verdict=verdict,

@@ -1,0 +1,95 @@
+"""Numeric engine: contact models, idle motions, locking, membership."""
+
+import numpy as np
+import pytest
+
+from handsearch import numeric, screws
+from handsearch.analysis import analyze
+from handsearch.load import loads
+
+
+def one_finger(joints: str, contact: str) -> str:
+    return f"""
+name: one
+fingers:
+  - name: f1
+    joints: [{joints}]
+    contact: {contact}
+"""
+
+
+@pytest.mark.parametrize(
+    "contact,dof",
+    [
+        ("{name: C1, type: point, point: [0, 0, 50]}", 3),
+        ("{name: C1, type: rigid, point: [0, 0, 50]}", 0),
+        ("{name: C1, type: sliding, point: [0, 0, 50], normal: z}", 5),
+        ("{name: C1, type: soft, point: [0, 0, 50], normal: z}", 2),
+    ],
+)
+def test_contact_models_on_a_fixed_fingertip(contact, dof):
+    hand = loads(one_finger("", contact), "c.yaml")
+    assert numeric.figures(hand).object_dof == dof
+
+
+def test_soft_contact_has_no_spin_about_its_normal():
+    hand = loads(one_finger("", "{name: C1, type: soft, point: [0, 0, 50], normal: z}"), "c.yaml")
+    spin = screws.exp6(screws.rotation_twist([0, 0, 1], [0, 0, 50]) * 0.1)
+    tilt = screws.exp6(screws.rotation_twist([1, 0, 0], [0, 0, 50]) * 0.1)
+    assert not numeric.contains(hand, spin)[0]
+    assert numeric.contains(hand, tilt)[0]
+
+
+def test_idle_motion_spin_about_an_axis_through_the_contact():
+    """A revolute whose axis passes through the contact point only spins the object about
+    a line it can already rotate about: one idle DOF."""
+    hand = loads(one_finger("{name: A1, type: R, axis: z, point: [0, 0, 0]}", "{name: C1, point: [0, 0, 50]}"), "i.yaml")
+    r = analyze(hand)
+    assert (r.object_dof, r.idle_dof, r.config_dof) == (3, 1, 4)
+
+
+def test_prismatic_and_helical_fingers():
+    hand = loads(one_finger("{name: P1, type: P, axis: x}", "{name: C1, point: [0, 0, 50]}"), "p.yaml")
+    assert numeric.figures(hand).object_dof == 4  # T(x)·S(C1)
+    hand = loads(
+        one_finger("{name: H1, type: H, axis: z, point: [0, 0, 0], pitch: 2}", "{name: C1, type: rigid, point: [0, 0, 50]}"),
+        "h.yaml",
+    )
+    f = numeric.figures(hand)
+    assert f.object_dof == 1
+    tw = f.reference.object_twists[0]
+    assert abs(tw[5] / tw[2] - 2.0) < 1e-9  # pitch of the object's screw motion
+
+
+def test_locking_removes_motion_and_rejects_unknown_names():
+    hand = loads(one_finger("{name: A1, type: R, axis: y, point: [0, 0, 0]}", "{name: C1, type: rigid, point: [0, 0, 50]}"), "l.yaml")
+    assert numeric.figures(hand).uncontrollable_dof == 0
+    assert numeric.figures(hand, locked=()).uncontrollable_dof == 1
+    with pytest.raises(ValueError, match="unknown joint coordinates"):
+        numeric.build(hand, locked=["B7"])
+
+
+def test_membership_is_local_and_exact():
+    hand = loads(one_finger("{name: A1, type: R, axis: y, point: [0, 0, 0]}", "{name: C1, type: rigid, point: [0, 0, 50]}"), "m.yaml")
+    ok, res = numeric.contains(hand, screws.exp6(screws.rotation_twist([0, 1, 0], [0, 0, 0]) * 0.3))
+    assert ok and res < 1e-12
+    ok, res = numeric.contains(hand, screws.exp6(np.array([0, 0, 0, 0, 0, 1.0])))
+    assert not ok and res > 1e-3
+
+
+def test_generic_samples_are_on_the_closure_manifold():
+    hand = loads(
+        """
+fingers:
+  - joints: [{name: A1, type: R, axis: y, point: [-30, 0, 0]}, {name: B1, type: R, axis: y, point: [-30, 0, 40]}]
+    contact: {name: C1, point: [-15, 0, 60]}
+  - joints: [{name: A2, type: R, axis: y, point: [30, 0, 0]}, {name: B2, type: R, axis: y, point: [30, 0, 40]}]
+    contact: {name: C2, point: [15, 0, 60]}
+""",
+        "g.yaml",
+    )
+    model = numeric.build(hand)
+    for cfg in numeric.sample_configs(model, 4, seed=7):
+        _, r = numeric.closure_matrix(model, cfg)
+        assert np.abs(r).max() < 1e-9
+        assert np.abs(cfg.theta).max() > 1e-3  # moved away from the reference
