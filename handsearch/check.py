@@ -94,20 +94,48 @@ def product_dim(twists: np.ndarray, rng: np.random.Generator) -> int:
     return best
 
 
-def _order(res: list[float]) -> str:
+def adapted_scales(model: numeric.Model) -> tuple[float, ...]:
+    """:data:`SCALES` shrunk for badly conditioned hands.
+
+    Near a singular pose the region where a limb reaches every nearby displacement is
+    small (about ``σ_min / σ_max`` of the hand's size), so samples of fixed size would leave
+    it; the sizes are multiplied by ``clip(3 σ_min/σ_max, 0.05, 1)`` over the limbs' Jacobians.
+    """
+    worst = 1.0
+    ref = numeric.reference_config(model)
+    for i, tw in enumerate(model.limbs):
+        if len(tw) == 0:
+            continue
+        J, _ = numeric.limb_jacobian(tw, ref.theta[model.offsets[i] : model.offsets[i + 1]])
+        sv = np.linalg.svd(J, compute_uv=False)
+        nz = sv[sv > numeric.RANK_TOL * max(1.0, sv[0])]
+        if len(nz):
+            worst = min(worst, float(nz[-1] / nz[0]))
+    f = float(np.clip(3.0 * worst, 0.05, 1.0))
+    return tuple(t * f for t in SCALES)
+
+
+def _tol(t: float) -> float:
+    """Residual accepted as zero at sample size ``t``: :data:`FINITE_TOL`, tightened as ``t²``
+    below the smallest default size so that shrunken samples still separate ``t²`` from 0."""
+    return FINITE_TOL * min(1.0, (t / SCALES[-1]) ** 2)
+
+
+def _order(res: list[float], scales) -> str:
     """``finite``, ``first-order`` or ``no`` from residuals at decreasing scales."""
-    if max(res) < FINITE_TOL:
+    if all(r < _tol(t) for r, t in zip(res, scales)):
         return "finite"
     a, b = res[-2], res[-1]
-    if b < FINITE_TOL:
+    if b < _tol(scales[-1]):
         return "first-order"
-    slope = np.log(max(a, 1e-300) / b) / np.log(SCALES[-2] / SCALES[-1])
+    slope = np.log(max(a, 1e-300) / b) / np.log(scales[-2] / scales[-1])
     return "first-order" if slope >= ORDER_SLOPE else "no"
 
 
 def check_model(model: numeric.Model, product: Product, seed: int = 0, directions: int = 6) -> CheckResult:
     """:func:`check` on a prepared numeric model (locked coordinates already removed)."""
     rng = np.random.default_rng(seed)
+    scales = adapted_scales(model)
     ptw = product_twists(model, product)
     ref = numeric.reference_config(model)
     A, _ = numeric.closure_matrix(model, ref)
@@ -126,7 +154,7 @@ def check_model(model: numeric.Model, product: Product, seed: int = 0, direction
         if nobj > 1e-9:
             mdirs.append(d / nobj)
     r_in, r_out = [], []
-    for t in SCALES:
+    for t in scales:
         worst = 0.0
         for c in cdirs:
             g = numeric.fk(ptw, t * c)
@@ -140,8 +168,8 @@ def check_model(model: numeric.Model, product: Product, seed: int = 0, direction
                 continue
             worst = max(worst, numeric.solve_limb(ptw, cfg.g)[1])
         r_out.append(worst)
-    contained = _order(r_in)
-    includes = _order(r_out)
+    contained = _order(r_in, scales)
+    includes = _order(r_out, scales)
     rank = {"finite": 2, "first-order": 1, "no": 0}
     verdict = min(contained, includes, key=rank.__getitem__)
     return CheckResult(
@@ -151,7 +179,7 @@ def check_model(model: numeric.Model, product: Product, seed: int = 0, direction
         includes=includes,
         claimed_dim=product_dim(ptw, rng),
         object_dof=obj_dof,
-        scales=SCALES,
+        scales=scales,
         residual_claim_in_motion=tuple(r_in),
         residual_motion_in_claim=tuple(r_out),
     )
