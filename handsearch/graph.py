@@ -63,8 +63,8 @@ def draw_graph(res, path: str) -> str:
     ax = axes[1]
     for k, s in enumerate(serial):
         y = (len(serial) - 1) / 2 - k
-        ax.annotate("", xy=(1, 0), xytext=(0, 0), arrowprops=dict(arrowstyle="-", color="0.45", connectionstyle=f"arc3,rad={0.5 * y / max(1, len(serial))}"))
-        ax.text(0.5, 0.35 * y, f"{s.label} = {s.result}", ha="center", fontsize=7.5,
+        ax.plot([0, 0.5, 1], [0, 0.35 * y, 0], color="0.45", lw=1.2, zorder=1)
+        ax.text(0.5, 0.35 * y, f"{s.label} = {s.result}", ha="center", va="center", fontsize=7.5,
                 bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85))
     # (c) final
     axc = axes[2]
