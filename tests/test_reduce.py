@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 
 from handsearch import numeric
 from handsearch import subgroups as sg
@@ -134,7 +134,14 @@ def test_cli_derivation_formats(capsys, fmt):
 @given(hands(max_fingers=3))
 def test_random_hands_symbolic_never_contradicted(hand):
     """On random hands every printed step passes the numeric check (never 'no') and the
-    final symbolic dimension is the numeric object DOF at the reference."""
+    final symbolic dimension is the numeric object DOF at the reference.
+
+    Hands whose reference pose (or a finger's) is singular are left out: there the
+    motion set near the reference is only part of the generic one (a workspace
+    boundary), which the reduction's verdicts report as such (tested elsewhere)."""
+    assume(not numeric.figures(hand, samples=3).reference_singular)
+    for f in hand.fingers:
+        assume(not numeric.figures(hand.subhand([f.name]), samples=3).reference_singular)
     red = reduce_hand(hand)
     ref = numeric.figures_at(numeric.build(hand), numeric.reference_config(numeric.build(hand)))
     assert [s for s in red.steps if not s.locked][-1].dim == ref.object_dof

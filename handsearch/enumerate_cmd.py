@@ -1,0 +1,385 @@
+"""``handsearch enumerate SPACE``: screen every layout of a design space, rank, report.
+
+Stages:
+
+1. **screen** -- the candidate stream of :mod:`handsearch.generate` is cut into fixed
+   chunks (``--chunk-size`` layouts; the cut never depends on ``--jobs``); each chunk is
+   deduped (palm symmetries) and screened in one batch (:mod:`handsearch.screen`) with
+   the seed ``(seed, chunk index)``, in a process pool of ``--jobs`` workers.  Each
+   finished chunk is written to ``OUT/checkpoint/chunk-NNNNNN.parquet`` (atomically), so
+   a killed run started again skips the chunks it has and gives the same table.
+2. **rank** -- feasible first, then the space's ``rank_by``, then the key.
+3. **full** -- the top ``--top`` layouts get :func:`handsearch.analysis.analyze` and the
+   finite primitive checks (:func:`handsearch.primitives.meets`); their rows take the
+   judge's figures, the table is re-ranked, and any layout that entered the top is
+   analysed too, until the top is stable (every row in it analysed in full) or
+   ``MAX_FULL_FACTOR · top`` layouts have been analysed (results cached in
+   ``OUT/checkpoint/full/``; ``manifest.json`` says ``top_all_full``).  The screen's
+   primitives are first-order tests, an upper bound of the finite ones, so a layout only
+   moves down when analysed: the loop converges to the true top.
+4. **export** -- :mod:`handsearch.export`.
+
+Spaces with ``sample: N`` are sampled instead (N seeded random layouts, deduped by key).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import logging
+import platform
+import shutil
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import export, generate, score
+from .screen import screen
+from .space import Space, load_space
+
+__all__ = ["CHUNK", "RunSummary", "add_parser", "run", "enumerate_space", "main"]
+
+log = logging.getLogger(__name__)
+CHUNK = 2048  #: default chunk size (candidate layouts per screened batch)
+MAX_FULL_FACTOR = 10  #: at most MAX_FULL_FACTOR·top layouts (and at least 50) are analysed in full
+
+
+@dataclass(frozen=True, slots=True)
+class RunSummary:
+    out: Path
+    counts: dict
+    timings: dict
+    table: pd.DataFrame
+
+
+# ------------------------------------------------------------------------- workers
+_CAT: generate.Catalog | None = None
+
+
+def _init(space: Space) -> None:
+    global _CAT
+    _CAT = generate.catalog(space)
+
+
+def _screen_task(task) -> tuple[int, pd.DataFrame]:
+    kind, index, payload, seed = task
+    cat = _CAT
+    if kind == "enum":
+        L = generate.chunk_layouts(cat, generate.Chunk(index, payload))
+        groups = [L[generate.canonical_mask(cat, L)]] if len(L) else []
+    else:
+        groups = list(generate.sample_layouts(cat, payload, seed, index).values())
+    frames = []
+    for L in groups:
+        if len(L):
+            frames.append(score.screen_table(cat, L, screen(cat, L, seed=[seed, index])))
+    df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    return index, df
+
+
+def _full_task(task) -> tuple[str, dict]:
+    key, row, seed = task
+    return key, score.full_scores(_CAT, pd.Series(row), seed=seed)
+
+
+# -------------------------------------------------------------------------- helpers
+def _versions() -> dict:
+    import matplotlib
+    import numpy
+    import pandas
+    import pyarrow
+
+    try:
+        from importlib.metadata import version
+
+        hs = version("handsearch")
+    except Exception:  # noqa: BLE001
+        hs = "unknown"
+    return {
+        "handsearch": hs, "python": platform.python_version(), "numpy": numpy.__version__,
+        "pandas": pandas.__version__, "pyarrow": pyarrow.__version__, "matplotlib": matplotlib.__version__,
+    }
+
+
+def _tasks(cat: generate.Catalog, seed: int, chunk_size: int, limit: int | None):
+    sp = cat.space
+    if sp.sample is not None:
+        n = sp.sample if limit is None else min(sp.sample, limit)
+        out, i = [], 0
+        while n > 0:
+            k = min(chunk_size, n)
+            out.append(("sample", i, k, seed))
+            n -= k
+            i += 1
+        return out, sum(t[2] for t in out)
+    out, total = [], 0
+    for ch in generate.chunks(cat, chunk_size):
+        parts = ch.parts
+        if limit is not None:
+            room = limit - total
+            if room <= 0:
+                break
+            cut, acc = [], 0
+            for s, a, b in parts:
+                take = min(b - a, room - acc)
+                if take > 0:
+                    cut.append((s, a, a + take))
+                    acc += take
+            parts = tuple(cut)
+        size = sum(b - a for _, a, b in parts)
+        out.append(("enum", ch.index, parts, seed))
+        total += size
+    return out, total
+
+
+def _task_size(t) -> int:
+    return t[2] if t[0] == "sample" else sum(b - a for _, a, b in t[2])
+
+
+def _prepare_checkpoint(ck: Path, meta: dict) -> None:
+    mpath = ck / "meta.json"
+    if mpath.exists():
+        try:
+            old = json.loads(mpath.read_text())
+        except (OSError, ValueError):
+            old = None
+        if old == meta:
+            return
+        log.warning("checkpoint in %s is from another run (space, seed, chunking or limit differ): starting afresh", ck)
+        shutil.rmtree(ck)
+    ck.mkdir(parents=True, exist_ok=True)
+    export.atomic_write(mpath, json.dumps(meta, indent=2, sort_keys=True))
+
+
+def _pool(jobs: int, space: Space):
+    if jobs <= 1:
+        _init(space)
+        return None
+    return ProcessPoolExecutor(max_workers=jobs, initializer=_init, initargs=(space,))
+
+
+def _map(pool, fn, tasks):
+    if pool is None:
+        for t in tasks:
+            yield fn(t)
+    else:
+        yield from pool.map(fn, tasks, chunksize=1)
+
+
+def _apply_full(df: pd.DataFrame, full: dict[str, dict]) -> pd.DataFrame:
+    if not full:
+        return df
+    df = df.copy()
+    idx = {k: i for i, k in enumerate(df["key"])}
+    for key, vals in full.items():
+        i = idx.get(key)
+        if i is None:
+            continue
+        for col, v in vals.items():
+            if col in df.columns:
+                df.iat[i, df.columns.get_loc(col)] = v
+    return df
+
+
+def _full_path(ck: Path, key: str) -> Path:
+    return ck / "full" / (hashlib.sha1(key.encode()).hexdigest() + ".json")
+
+
+# ------------------------------------------------------------------------------ run
+def enumerate_space(
+    space_path: str | Path,
+    out: str | Path | None = None,
+    jobs: int = 1,
+    top: int | None = None,
+    seed: int | None = None,
+    limit: int | None = None,
+    progress: bool = True,
+    chunk_size: int = CHUNK,
+    report: bool = True,
+) -> RunSummary:
+    """Run the whole pipeline (see the module docstring); returns the ranked table."""
+    t0 = time.perf_counter()
+    space = load_space(space_path)
+    seed = space.seed if seed is None else seed
+    top = space.top if top is None else top
+    out = Path(out) if out is not None else Path("results") / space.name
+    out.mkdir(parents=True, exist_ok=True)
+    ck = out / "checkpoint"
+    cat = generate.catalog(space)
+    tasks, total = _tasks(cat, seed, chunk_size, limit)
+    meta = {"space": space.digest, "seed": seed, "chunk_size": chunk_size, "limit": limit, "tasks": len(tasks)}
+    _prepare_checkpoint(ck, meta)
+    t_cat = time.perf_counter() - t0
+
+    from tqdm import tqdm
+
+    done = {t[1] for t in tasks if (ck / f"chunk-{t[1]:06d}.parquet").exists()}
+    todo = [t for t in tasks if t[1] not in done]
+    bar = tqdm(total=total, initial=sum(_task_size(t) for t in tasks if t[1] in done), unit="layout",
+               file=sys.stderr, disable=not progress, desc=f"screen {space.name}", dynamic_ncols=True)
+    t1 = time.perf_counter()
+    pool = _pool(jobs, space)
+    sizes = {t[1]: _task_size(t) for t in tasks}
+    try:
+        for index, df in _map(pool, _screen_task, todo):
+            path = ck / f"chunk-{index:06d}.parquet"
+            tmp = path.with_name(path.name + ".tmp")
+            df.to_parquet(tmp, index=False)
+            tmp.replace(path)
+            bar.update(sizes[index])
+        bar.close()
+        t_screen = time.perf_counter() - t1
+
+        frames = [pd.read_parquet(ck / f"chunk-{t[1]:06d}.parquet") for t in tasks]
+        frames = [f for f in frames if len(f)]
+        df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(score.COLUMNS))
+        if space.sample is not None:
+            df = df.drop_duplicates("key", keep="first").reset_index(drop=True)
+        ranked = score.rank(df, space.rank_by, space.constraints)
+
+        # full analysis of the top, until the top is stable
+        t2 = time.perf_counter()
+        full: dict[str, dict] = {}
+        (ck / "full").mkdir(exist_ok=True)
+        budget = max(50, MAX_FULL_FACTOR * top)
+        while True:
+            head = ranked.head(top)
+            need = [k for k in head["key"] if k not in full][: max(0, budget - len(full))]
+            if not need:
+                break
+            log.info("full analysis of %d layout(s) entering the top %d (%d analysed so far)", len(need), top, len(full))
+            fresh = []
+            for k in need:
+                p = _full_path(ck, k)
+                if p.exists():
+                    full[k] = json.loads(p.read_text())
+                else:
+                    fresh.append(k)
+            rows = {k: ranked.loc[ranked["key"] == k].iloc[0].to_dict() for k in fresh}
+            for k, vals in _map(pool, _full_task, [(k, rows[k], seed) for k in fresh]):
+                export.atomic_write(_full_path(ck, k), json.dumps(vals, sort_keys=True, default=str))
+                full[k] = json.loads(_full_path(ck, k).read_text())
+            cols = {k: {c: v for c, v in d.items() if c not in ("analysis", "primitive_results")} for k, d in full.items()}
+            ranked = score.rank(_apply_full(ranked.drop(columns=["rank", "feasible", "violations"]), cols),
+                                space.rank_by, space.constraints)
+        t_full = time.perf_counter() - t2
+    finally:
+        if pool is not None:
+            pool.shutdown()
+
+    # export
+    t3 = time.perf_counter()
+    counts = {
+        "raw": cat.raw, "candidates": int(sum(cat.segment_sizes)), "streamed": total,
+        "unique": int(len(ranked)) if limit is None and space.sample is None else None,
+        "screened": int(len(ranked)), "feasible": int(ranked["feasible"].sum()) if len(ranked) else 0,
+        "full": int((ranked["stage"] == "full").sum()) if len(ranked) else 0,
+        "reference_singular": int(ranked["reference_singular"].sum()) if len(ranked) else 0,
+        "not_converged": int((~ranked["converged"].astype(bool)).sum()) if len(ranked) else 0,
+        "top_all_full": bool((ranked.head(top)["stage"] == "full").all()) if len(ranked) else True,
+    }
+    if not counts["top_all_full"]:
+        log.warning("the top %d is not stable after %d full analyses: rows with stage 'screen' "
+                    "in it carry screen figures (first-order primitives)", top, max(50, MAX_FULL_FACTOR * top))
+    title = f"handsearch enumerate {space.name}"
+    export.write_tables(ranked, out)
+    export.write_markdown(ranked, out, title, counts)
+    details = []
+    hands = []
+    for _, r in ranked.head(top).iterrows():
+        rk = int(r["rank"])
+        hand = generate.build_hand(cat, [int(c) for c in str(r["choices"]).split()],
+                                   actuated=tuple(str(r["actuated"]).split()), name=f"{space.name}-rank-{rk:04d}")
+        header = (f"rank {rk} of {space.name} ({space.source}), seed {seed}\nkey {r['key']}\n"
+                  f"object DOF {r['object_dof']}, uncontrollable DOF {r['uncontrollable_dof']}, "
+                  f"primitives met: {r['primitives'] or 'none'}\nanalyse again: handsearch analyze hands/rank-{rk:04d}.yaml")
+        hands.append((rk, hand, header))
+        fig = f"figures/rank-{rk:04d}.png"
+        if report:
+            export.draw_hand(hand, out / fig, f"#{rk} {r['key']}")
+        d = dict(full.get(r["key"], {}))
+        d.update(rank=rk, key=r["key"], figure=fig, hand=f"hands/rank-{rk:04d}.yaml", dexterity=r["dexterity"])
+        details.append(d)
+    export.write_hands(hands, out)
+    if report:
+        export.write_report(ranked, out, title, counts, details)
+    t_export = time.perf_counter() - t3
+    timings = {"catalog_s": round(t_cat, 3), "screen_s": round(t_screen, 3), "full_s": round(t_full, 3),
+               "export_s": round(t_export, 3), "total_s": round(time.perf_counter() - t0, 3)}
+    manifest = {
+        "space": str(space_path), "space_name": space.name, "space_sha256": space.digest, "seed": seed,
+        "top": top, "limit": limit, "jobs": jobs, "chunk_size": chunk_size, "mode": "sample" if space.sample else "exhaustive",
+        "symmetries": [s.name for s in cat.symmetries], "counts": counts, "timings": timings,
+        "versions": _versions(), "columns": list(ranked.columns),
+        "rank_by": [str(k) for k in space.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    export.write_manifest(out, manifest)
+    return RunSummary(out, counts, timings, ranked)
+
+
+# ------------------------------------------------------------------------------- CLI
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``enumerate`` on an argparse sub-parsers object."""
+    p = subparsers.add_parser(
+        "enumerate", help="screen every layout of a design space into ranked tables and a report",
+        description="Enumerate a design space (search_spaces/*.yaml), drop symmetric duplicates, screen, "
+        "rank, analyse the top in full and write results/<space>/ (resumable after a kill).",
+    )
+    _arguments(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def _arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("space", help="design-space file (.yaml or .toml)")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--out", default=None, help="output folder (default results/<space name>)")
+    p.add_argument("--top", type=int, default=None, help="layouts to analyse in full and export (default: the space's top, 20)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the generic-configuration steps (default: the space's)")
+    p.add_argument("--limit", type=int, default=None, help="screen only the first N candidate layouts (or N samples)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--chunk-size", type=int, default=CHUNK, help=argparse.SUPPRESS)
+
+
+def run(args) -> int:
+    """Run ``enumerate`` from parsed arguments; prints a summary, returns the exit code."""
+    if args.jobs < 1:
+        from .errors import HandsearchError
+
+        raise HandsearchError(f"--jobs must be >= 1, got {args.jobs}")
+    res = enumerate_space(args.space, args.out, args.jobs, args.top, args.seed, args.limit,
+                          progress=not args.no_progress, chunk_size=args.chunk_size)
+    c, t = res.counts, res.timings
+    print(f"{args.space}: {c['raw']} raw option combinations, {c['candidates']} candidates, "
+          f"{c['screened']} unique layouts screened in {t['screen_s']:.1f} s, {c['feasible']} feasible, "
+          f"top {c['full']} analysed in full ({t['full_s']:.1f} s)")
+    cols = ["rank", "key", "object_dof", "controllable_dof", "uncontrollable_dof", "n_actuators", "primitives_met", "motion"]
+    if len(res.table):
+        print(res.table[cols].head(5).to_string(index=False))
+    print(f"wrote {res.out}/ranked.csv, ranked.parquet, ranked.md, report.html, manifest.json, hands/")
+    return 0
+
+
+def main(argv=None) -> int:
+    """Stand-alone entry: ``python -m handsearch.enumerate_cmd SPACE [...]``."""
+    from .errors import HandsearchError
+
+    p = argparse.ArgumentParser(prog="handsearch enumerate")
+    _arguments(p)
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(message)s")
+    try:
+        return run(args)
+    except HandsearchError as exc:
+        print(f"handsearch: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

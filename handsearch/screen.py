@@ -1,0 +1,502 @@
+"""The batched fast screen: figures of many layouts in a few numpy calls.
+
+Every layout of a batch is padded to the same shape -- ``m`` limbs of ``KC`` columns
+(joint coordinates, then contact coordinates, zero twists as padding) -- and stacked:
+
+* ``J`` ``(B, m, KC, 6)``: each limb's spatial Jacobian (rows are twists, scaled units:
+  lengths divided by the layout's length scale ``L``, as :func:`handsearch.numeric.build`);
+* ``A`` ``(B, 6m, m·KC + 6)``: the closure matrix ``[blockdiag(Jᵢᵀ) | −I …]``.
+
+Zero columns change no rank, so with ``ρ`` the rank (singular values above
+``numeric.RANK_TOL · max(1, σ₁)``, as the numeric engine) and ``n`` the real coordinates:
+
+* object DOF ``= 6 + Σᵢ ρ(Jᵢ) − ρ(A)`` (the dimension of ``∩ᵢ span Jᵢ``),
+* configuration DOF ``= n + 6 − ρ(A)``, idle DOF ``= n − Σᵢ ρ(Jᵢ)``,
+* uncontrollable DOF: the same object-DOF formula with the actuated columns zeroed.
+
+**Generic configurations** are reached in the batch as the numeric engine does one
+sample: a seeded random step of length ``step`` along the kernel of ``A`` (padding
+removed), projected back onto the closure manifold by batched Newton iterations
+(batched ``exp``/``log`` of twists, products of exponentials, ``pinv``), ``walk`` times.
+Figures there are the screen's answer; the reference's are kept beside them and
+``reference_singular`` says where they differ.  Rows whose Newton projection did not
+converge keep the reference figures and are flagged ``converged = False``.
+
+**Dexterity** is the inverse condition number ``σ_min⁺ / σ_max`` of the closure
+(hand–object) Jacobian ``A`` at the reference pose, scaled units: 1 is isotropic, values
+near 0 mean the reference is close to a singularity.
+
+Examples
+--------
+>>> from handsearch.space import loads
+>>> from handsearch import generate
+>>> sp = loads('''
+... name: s
+... fingers: 2
+... palm: {bases: {pattern: opposed, radius: 30}}
+... finger: {topologies: [RR], axes: [tangential], length: 40, contact: {radius: 15, height: 60}}
+... ''')
+>>> cat = generate.catalog(sp)
+>>> L = generate.chunk_layouts(cat, generate.chunks(cat)[0])
+>>> r = screen(cat, L)
+>>> r.object_dof.tolist(), r.uncontrollable_dof.tolist(), r.reference_singular.tolist()
+([4], [1], [False])
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from . import numeric
+from . import primitives as prim
+from .generate import Catalog, default_actuated
+from .spec import ACTUABLE_TYPES
+
+__all__ = [
+    "ChoiceArrays",
+    "ScreenResult",
+    "choice_arrays",
+    "screen",
+    "batch_rank",
+    "exp6_batch",
+    "log6_batch",
+]
+
+STEP = 0.12  #: tangent step (scaled units), as numeric.sample_configs
+WALK = 2  #: tangent steps per generic sample
+NEWTON_ITERS = 12
+SHRINK = 6  #: step halvings tried when Newton fails
+
+
+# ----------------------------------------------------------------------------- arrays
+@dataclass(frozen=True, slots=True, eq=False)
+class ChoiceArrays:
+    """Per choice, padded arrays the batch gathers from (see :func:`choice_arrays`)."""
+
+    kc: int
+    tw: np.ndarray  #: (nc, KC, 6) twists, palm units
+    rot: np.ndarray  #: (nc, KC) column has a rotation part (its v is divided by L)
+    valid: np.ndarray  #: (nc, KC) real coordinate
+    actuable: np.ndarray  #: (nc, KC) R, P, H and U coordinates
+    actuated: np.ndarray  #: (nc, KC) actuated under the space's all/chosen policy
+    pts: np.ndarray  #: (nc, PP, 3) named points (padded by repetition)
+    n_joints: np.ndarray  #: (nc,)
+    names: tuple[tuple[str, ...], ...] = field(repr=False)  #: coordinate names, finger index 1
+    prim_basis: tuple[np.ndarray, ...] = field(repr=False)  #: primitives' algebras (palm units)
+
+
+@lru_cache(maxsize=8)
+def choice_arrays(cat: Catalog) -> ChoiceArrays:
+    """Padded twist arrays of every choice of a catalog (cached per catalog)."""
+    fingers = [d.finger(1) for d in cat.designs]
+    kpad = max(len(f.coordinates) for f in fingers)
+    cpad = max(len(f.contact.coordinates) for f in fingers)
+    kc = max(kpad + cpad, 1)
+    pp = max(len(f.joints) + 1 for f in fingers)
+    nc = len(fingers)
+    tw = np.zeros((nc, kc, 6))
+    valid = np.zeros((nc, kc), bool)
+    actuable = np.zeros((nc, kc), bool)
+    actuated = np.zeros((nc, kc), bool)
+    pts = np.zeros((nc, pp, 3))
+    nj = np.zeros(nc, np.int64)
+    for c, f in enumerate(fingers):
+        jt = f.joint_twists()
+        ct = f.contact.twists()
+        tw[c, : len(jt)] = jt
+        tw[c, kpad : kpad + len(ct)] = ct
+        valid[c, : len(jt)] = True
+        valid[c, kpad : kpad + len(ct)] = True
+        coords = f.coordinates
+        act = set(default_actuated(cat, [c]))
+        able = {x for j in f.joints if j.type in ACTUABLE_TYPES for x in j.coordinates}
+        actuable[c, : len(coords)] = [x in able for x in coords]
+        actuated[c, : len(coords)] = [x in act for x in coords]
+        p = [j.point for j in f.joints if j.point is not None] + [f.contact.point]
+        arr = np.array([[float(x) for x in q] for q in p])
+        pts[c] = np.vstack([arr, np.repeat(arr[:1], pp - len(arr), axis=0)])
+        nj[c] = len(f.joints)
+    rot = np.linalg.norm(tw[..., :3], axis=-1) > 1e-12
+    probe = prim._probe_hand(cat.space.reference)
+    basis = tuple(prim.algebra(prim.product(p, probe)) for p in cat.space.primitives)
+    return ChoiceArrays(kc, tw, rot, valid, actuable, actuated, pts, nj,
+                        tuple(f.coordinates for f in fingers), basis)
+
+
+# ------------------------------------------------------------------------ batch maths
+def batch_rank(M: np.ndarray) -> np.ndarray:
+    """Numerical ranks of stacked matrices (``numeric.RANK_TOL`` rule)."""
+    if M.shape[-1] == 0 or M.shape[-2] == 0:
+        return np.zeros(M.shape[:-2], np.int64)
+    s = np.linalg.svd(M, compute_uv=False)
+    tol = numeric.RANK_TOL * np.maximum(1.0, s[..., :1])
+    return (s > tol).sum(-1)
+
+
+def _hat(w: np.ndarray) -> np.ndarray:
+    z = np.zeros(w.shape[:-1])
+    return np.stack(
+        [np.stack([z, -w[..., 2], w[..., 1]], -1),
+         np.stack([w[..., 2], z, -w[..., 0]], -1),
+         np.stack([-w[..., 1], w[..., 0], z], -1)], -2)
+
+
+def exp6_batch(xi: np.ndarray) -> np.ndarray:
+    """Stacked ``exp6``: twists ``(..., 6)`` to displacements ``(..., 4, 4)``."""
+    w, v = xi[..., :3], xi[..., 3:]
+    th = np.linalg.norm(w, axis=-1)
+    small = th < 1e-3
+    t = np.where(small, 1.0, th)
+    t2 = th * th
+    a = np.where(small, 1 - t2 / 6 + t2 * t2 / 120, np.sin(t) / t)
+    b = np.where(small, 0.5 - t2 / 24 + t2 * t2 / 720, (1 - np.cos(t)) / t**2)
+    c = np.where(small, 1 / 6 - t2 / 120 + t2 * t2 / 5040, (t - np.sin(t)) / t**3)
+    W = _hat(w)
+    W2 = W @ W
+    eye = np.eye(3)
+    g = np.zeros(xi.shape[:-1] + (4, 4))
+    g[..., :3, :3] = eye + a[..., None, None] * W + b[..., None, None] * W2
+    V = eye + b[..., None, None] * W + c[..., None, None] * W2
+    g[..., :3, 3] = (V @ v[..., None])[..., 0]
+    g[..., 3, 3] = 1.0
+    return g
+
+
+def log6_batch(g: np.ndarray) -> np.ndarray:
+    """Stacked ``log6`` for rotations well below a half turn."""
+    R, p = g[..., :3, :3], g[..., :3, 3]
+    vee = 0.5 * np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1)
+    s = np.linalg.norm(vee, axis=-1)
+    cth = 0.5 * (np.trace(R, axis1=-2, axis2=-1) - 1.0)
+    th = np.arctan2(s, cth)
+    small = th < 1e-3
+    t = np.where(small, 1.0, th)
+    t2 = th * th
+    f = np.where(small, 1 + t2 / 6 + 7 * t2 * t2 / 360, t / np.where(small, 1.0, np.sin(t)))
+    w = f[..., None] * vee
+    k = np.where(small, 1 / 12 + t2 / 720, (1 - (t / 2) / np.tan(t / 2)) / t**2)
+    W = _hat(w)
+    Ginv = np.eye(3) - 0.5 * W + k[..., None, None] * (W @ W)
+    return np.concatenate([w, (Ginv @ p[..., None])[..., 0]], -1)
+
+
+def _inv(g: np.ndarray) -> np.ndarray:
+    out = np.zeros_like(g)
+    Rt = np.swapaxes(g[..., :3, :3], -1, -2)
+    out[..., :3, :3] = Rt
+    out[..., :3, 3] = -(Rt @ g[..., :3, 3:])[..., 0]
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def _adjoint_apply(g: np.ndarray, xi: np.ndarray) -> np.ndarray:
+    R, p = g[..., :3, :3], g[..., :3, 3]
+    w = (R @ xi[..., :3, None])[..., 0]
+    v = np.cross(p, w) + (R @ xi[..., 3:, None])[..., 0]
+    return np.concatenate([w, v], -1)
+
+
+def _limbs(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Spatial Jacobians ``(B, m, KC, 6)`` and end displacements ``(B, m, 4, 4)``."""
+    B, m, kc, _ = tw.shape
+    g = np.broadcast_to(np.eye(4), (B, m, 4, 4)).copy()
+    J = np.empty_like(tw)
+    E = exp6_batch(tw * theta[..., None])
+    for j in range(kc):
+        J[:, :, j] = _adjoint_apply(g, tw[:, :, j])
+        g = g @ E[:, :, j]
+    return J, g
+
+
+def _closure(J: np.ndarray) -> np.ndarray:
+    B, m, kc, _ = J.shape
+    A = np.zeros((B, 6 * m, m * kc + 6))
+    for i in range(m):
+        A[:, 6 * i : 6 * i + 6, i * kc : (i + 1) * kc] = np.swapaxes(J[:, i], -1, -2)
+        A[:, 6 * i : 6 * i + 6, m * kc :] = -np.eye(6)
+    return A
+
+
+def _residual(gl: np.ndarray, g: np.ndarray) -> np.ndarray:
+    B, m = gl.shape[:2]
+    r = log6_batch(gl @ _inv(g)[:, None])
+    return r.reshape(B, 6 * m)
+
+
+def _project(tw, theta, g, iters=NEWTON_ITERS):
+    """Batched Newton projection onto the closure manifold; returns θ, g, residual.
+
+    Steps are damped minimal-norm solutions ``dx = −Aᵀ (A Aᵀ + λ I)⁻¹ r`` (a batched
+    ``solve`` of ``6m × 6m`` systems instead of an SVD per layout).
+    """
+    B, m, kc, _ = tw.shape
+    n = m * kc
+    res = np.full(B, np.inf)
+    eye = np.eye(6 * m)
+    for _ in range(iters):
+        J, gl = _limbs(tw, theta.reshape(B, m, kc))
+        r = _residual(gl, g)
+        res = np.abs(r).max(-1)
+        act = res >= numeric.NEWTON_TOL
+        if not act.any():
+            break
+        A = _closure(J[act])
+        At = np.swapaxes(A, -1, -2)
+        G = A @ At
+        lam = 1e-12 * np.trace(G, axis1=-2, axis2=-1)[:, None, None]
+        y = np.linalg.solve(G + lam * eye, r[act][..., None])
+        dx = -(At @ y)[..., 0]
+        theta = theta.copy()
+        g = g.copy()
+        theta[act] += dx[:, :n]
+        g[act] = exp6_batch(dx[:, n:]) @ g[act]
+    return theta, g, res
+
+
+def _coupling(blocks: list[np.ndarray]) -> np.ndarray:
+    """``[X₁, −X₂, 0 …; X₁, 0, −X₃ …]``: its kernel is ``{(θᵢ): X₁θ₁ = Xᵢθᵢ ∀i}``.
+
+    ``blocks`` are ``(B, 6, kᵢ)`` column blocks; ``dim ∩ᵢ span Xᵢ = Σ ρ(Xᵢ) − ρ(M)``.
+    """
+    B = blocks[0].shape[0]
+    ks = [b.shape[2] for b in blocks]
+    off = np.concatenate([[0], np.cumsum(ks)])
+    M = np.zeros((B, 6 * (len(blocks) - 1), int(off[-1])))
+    for i in range(1, len(blocks)):
+        M[:, 6 * (i - 1) : 6 * i, : ks[0]] = blocks[0]
+        M[:, 6 * (i - 1) : 6 * i, off[i] : off[i + 1]] = -blocks[i]
+    return M
+
+
+def _cols(J: np.ndarray) -> list[np.ndarray]:
+    """Limb Jacobians as column blocks ``(B, 6, KC)``."""
+    return [np.swapaxes(J[:, i], -1, -2) for i in range(J.shape[1])]
+
+
+def _intersection(J: np.ndarray, rJ: np.ndarray, extra: np.ndarray | None = None, r_extra=0) -> np.ndarray:
+    """``dim ∩ᵢ span Jᵢ`` (and ``∩ span extra`` when given), from ranks ``rJ`` (B, m)."""
+    blocks = _cols(J)
+    tot = rJ.sum(1)
+    if extra is not None:
+        blocks.append(extra)
+        tot = tot + r_extra
+    if len(blocks) == 1:
+        return tot
+    return tot - batch_rank(_coupling(blocks))
+
+
+def _dims(J, valid, locked):
+    """(config, object, idle, uncontrollable) DOF and the limb ranks, from stacked Jacobians."""
+    rJ = batch_rank(np.swapaxes(J, -1, -2))
+    obj = _intersection(J, rJ)
+    n = valid.sum((1, 2))
+    idle = n - rJ.sum(1)
+    F = J * (~locked)[..., None]
+    rF = batch_rank(np.swapaxes(F, -1, -2))
+    unc = _intersection(F, rF)
+    return idle + obj, obj, idle, unc, rJ, F, rF
+
+
+def _unc(J, locked):
+    F = J * (~locked)[..., None]
+    rF = batch_rank(np.swapaxes(F, -1, -2))
+    return _intersection(F, rF)
+
+
+def _kernel_step(J, valid, rng, B, m, kc):
+    """A random unit-free step along the closure manifold's tangent (θ and δ parts)."""
+    blocks = _cols(J)
+    n = m * kc
+    if m == 1:
+        Vt = np.broadcast_to(np.eye(n), (B, n, n))
+        r = np.zeros(B, np.int64)
+    else:
+        M = _coupling(blocks)
+        _, s, Vt = np.linalg.svd(M, full_matrices=True)
+        tol = numeric.RANK_TOL * np.maximum(1.0, s[:, :1])
+        r = (s > tol).sum(-1)
+    ker = np.arange(n)[None, :] >= r[:, None]
+    c = rng.standard_normal((B, n)) * ker
+    th = np.einsum("bj,bjk->bk", c, Vt) * valid.reshape(B, n)
+    delta = (blocks[0] @ th[:, :kc, None])[..., 0]
+    d = np.concatenate([th, delta], 1)
+    nrm = np.linalg.norm(d, axis=1)
+    return d * np.where(nrm > 1e-300, STEP / np.maximum(nrm, 1e-300), 0.0)[:, None]
+
+
+# ------------------------------------------------------------------------ the screen
+@dataclass(frozen=True, slots=True, eq=False)
+class ScreenResult:
+    """Screen figures of a batch (arrays over layouts; see the module docstring)."""
+
+    object_dof: np.ndarray
+    uncontrollable_dof: np.ndarray
+    idle_dof: np.ndarray
+    config_dof: np.ndarray
+    ref_object_dof: np.ndarray
+    ref_uncontrollable_dof: np.ndarray
+    ref_idle_dof: np.ndarray
+    reference_singular: np.ndarray
+    converged: np.ndarray
+    dexterity: np.ndarray
+    n_joints: np.ndarray
+    n_coordinates: np.ndarray
+    actuated: np.ndarray  #: (B, m·KC) actuated columns
+    primitives: np.ndarray  #: (B, n_primitives) first-order "meets"
+
+    @property
+    def controllable_dof(self) -> np.ndarray:
+        return self.object_dof - self.uncontrollable_dof
+
+    def actuated_names(self, cat: Catalog, L: np.ndarray, b: int) -> tuple[str, ...]:
+        ca = choice_arrays(cat)
+        mask = self.actuated[b].reshape(len(L[b]), ca.kc)
+        out = []
+        for i, c in enumerate(L[b]):
+            names = ca.names[c]
+            for j, on in enumerate(mask[i][: len(names)]):
+                if on:
+                    nm = names[j]
+                    out.append(_rename(nm, i + 1))
+        return tuple(out)
+
+
+def _rename(name: str, finger: int) -> str:
+    """Coordinate names of choice arrays are built for finger 1 (``A1.2``): renumber."""
+    base, _, sub = name.partition(".")
+    return f"{base[:-1]}{finger}" + (f".{sub}" if sub else "")
+
+
+def _scale(ca: ChoiceArrays, L: np.ndarray, O: np.ndarray) -> np.ndarray:
+    B, m = L.shape
+    P = ca.pts[L].reshape(B, -1, 3)
+    P = np.concatenate([P, np.broadcast_to(O, (B, 1, 3))], 1)
+    d = np.sqrt(((P[:, :, None, :] - P[:, None, :, :]) ** 2).sum(-1)).max((1, 2))
+    return np.where(d > 1e-9, d, 1.0)
+
+
+def _budget(J, valid, actuable, kmax, base_locked):
+    """Per row: the smallest actuated subset (≤ kmax) with least uncontrollable DOF."""
+    B, m, kc, _ = J.shape
+    flat = actuable.reshape(B, -1)
+    best_unc = np.full(B, 10**6)
+    best = np.zeros_like(flat)
+    pats, inv = np.unique(flat, axis=0, return_inverse=True)
+    inv = inv.reshape(-1)
+    for pi, pat in enumerate(pats):
+        rows = np.flatnonzero(inv == pi)
+        pos = np.flatnonzero(pat)
+        Jr = J[rows]
+        for size in range(0, min(kmax, len(pos)) + 1):
+            for comb in itertools.combinations(pos, size):
+                act = np.zeros(m * kc, bool)
+                act[list(comb)] = True
+                locked = np.broadcast_to(act.reshape(m, kc), (len(rows), m, kc))
+                u = _unc(Jr, locked)
+                better = u < best_unc[rows]
+                best_unc[rows[better]] = u[better]
+                best[rows[better]] = act
+            if (best_unc[rows] == 0).all():
+                break
+    return best.reshape(B, m, kc)
+
+
+def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> ScreenResult:
+    """Screen figures of layouts ``L`` ``(B, m)`` (choice numbers) of catalog ``cat``.
+
+    ``seed`` seeds the generic-configuration steps (one generator per call: screen a
+    fixed chunk with a fixed seed for reproducible rows).
+    """
+    L = np.asarray(L, dtype=np.int64)
+    ca = choice_arrays(cat)
+    B, m = L.shape
+    kc = ca.kc
+    O = np.array([float(x) for x in cat.space.reference])
+    scale = _scale(ca, L, O)
+    tw = ca.tw[L].copy()
+    rot = ca.rot[L]
+    tw[..., 3:] = np.where(rot[..., None], tw[..., 3:] / scale[:, None, None, None], tw[..., 3:])
+    valid = ca.valid[L]
+    pol = cat.space.actuation
+
+    # reference pose: the Jacobians are the twists themselves
+    J0 = tw
+    s0 = np.linalg.svd(_closure(J0), compute_uv=False)
+    tol0 = numeric.RANK_TOL * np.maximum(1.0, s0[:, :1])
+    live = s0 > tol0
+    smin = np.where(live, s0, np.inf).min(-1)
+    dexterity = np.where(live.any(-1), np.where(np.isfinite(smin), smin, 0.0) / np.maximum(s0[:, 0], 1e-300), 0.0)
+
+    # generic configuration
+    theta = np.zeros((B, m * kc))
+    g = np.broadcast_to(np.eye(4), (B, 4, 4)).copy()
+    converged = np.ones(B, bool)
+    J = J0
+    if perturb:
+        rng = np.random.default_rng(seed)
+        for _ in range(WALK):
+            d = _kernel_step(J, valid, rng, B, m, kc)
+            pending = np.arange(B)
+            for _shrink in range(SHRINK):  # as numeric.sample_configs: halve the step on failure
+                th1 = theta[pending] + d[pending, : m * kc]
+                g1 = exp6_batch(d[pending, m * kc :]) @ g[pending]
+                th1, g1, res = _project(tw[pending], th1, g1)
+                ok = res < 1e3 * numeric.NEWTON_TOL
+                theta[pending[ok]] = th1[ok]
+                g[pending[ok]] = g1[ok]
+                pending = pending[~ok]
+                if not len(pending):
+                    break
+                d[pending] /= 2
+            converged[pending] = False
+            J, _ = _limbs(tw, theta.reshape(B, m, kc))
+
+    if pol.policy == "budget":
+        act = _budget(J, valid, ca.actuable[L], pol.max, None)
+    else:
+        act = ca.actuated[L]
+    cfg, obj, idle, unc, _, F, rF = _dims(J, valid, act)
+    if perturb:
+        rcfg, robj, ridle, runc, rJ0, F0, rF0 = _dims(J0, valid, act)
+    else:
+        rcfg, robj, ridle, runc = cfg, obj, idle, unc
+        rJ0, F0, rF0 = batch_rank(np.swapaxes(J0, -1, -2)), F, rF
+    ref_sing = (cfg != rcfg) | (obj != robj) | (idle != ridle) | (unc != runc)
+    # uncontrollable twists for the primitives: at the reference when it is regular
+    F = np.where(ref_sing[:, None, None, None], F, F0)
+    rF = np.where(ref_sing[:, None], rF, rF0)
+
+    npr = len(ca.prim_basis)
+    prims = np.zeros((B, npr), bool)
+    if npr:
+        kp = 6
+        P = np.zeros((npr, kp, 6))
+        rP = np.zeros(npr, np.int64)
+        for k, b in enumerate(ca.prim_basis):
+            P[k, : len(b)] = b
+            rP[k] = batch_rank(b[None])[0] if len(b) else 0
+        Ps = np.broadcast_to(P, (B, npr, kp, 6)).copy()
+        Ps[..., 3:] /= scale[:, None, None, None]
+        # tangent of P inside every limb's twist span at the reference
+        stacked = np.concatenate(
+            [np.broadcast_to(Ps[:, :, None], (B, npr, m, kp, 6)),
+             np.broadcast_to(J0[:, None], (B, npr, m, kc, 6))], 3)
+        tangent = (batch_rank(stacked) == rJ0[:, None, :]).all(-1)
+        # dim(P ∩ uncontrollable twists) at the generic configuration
+        Fr = np.repeat(F, npr, axis=0)
+        rFr = np.repeat(rF, npr, axis=0)
+        ext = np.swapaxes(Ps.reshape(B * npr, kp, 6), -1, -2)
+        ov = _intersection(Fr, rFr, ext, np.tile(rP, B)).reshape(B, npr)
+        prims = tangent & (ov == 0) & (rP > 0)[None, :]
+
+    return ScreenResult(
+        object_dof=obj, uncontrollable_dof=unc, idle_dof=idle, config_dof=cfg,
+        ref_object_dof=robj, ref_uncontrollable_dof=runc, ref_idle_dof=ridle,
+        reference_singular=ref_sing & converged, converged=converged, dexterity=dexterity,
+        n_joints=ca.n_joints[L].sum(1), n_coordinates=valid.sum((1, 2)),
+        actuated=act.reshape(B, -1), primitives=prims,
+    )

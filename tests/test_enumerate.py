@@ -1,0 +1,158 @@
+"""End-to-end enumerate: counts, dedupe soundness, primitives, resume, --jobs, errors."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from handsearch import enumerate_cmd as ec
+from handsearch import generate, numeric, screen
+from handsearch import primitives as prim
+from handsearch.load import load_hand
+from handsearch.space import PrimitiveSpec, load_space
+
+QS = "search_spaces/quickstart.yaml"
+
+
+def _run(out, **kw):
+    kw.setdefault("progress", False)
+    kw.setdefault("report", False)
+    return ec.enumerate_space(QS, out, **kw)
+
+
+def test_quickstart_counts_by_hand(tmp_path):
+    # per finger: RR over [t, n, p]: 3 x 3 = 9 raw, first joint t or n, second t, n or p
+    # (p = the first): 4 designs; UR: 27 raw, U axes (t,n), (n,t) and R t, n, p: 2 x 3 -> 4
+    # designs after merging p.  8 designs per base: 2 x 36^2 = 2592 raw, 8 x 8 = 64
+    # candidates; rot180 swaps bases and designs (t, n are symmetric): 8 + C(8, 2) = 36.
+    r = _run(tmp_path, top=0)
+    assert (r.counts["raw"], r.counts["candidates"], r.counts["screened"]) == (2592, 64, 36)
+    df = pd.read_csv(tmp_path / "ranked.csv", keep_default_na=False)
+    assert len(df) == 36 and list(df["rank"]) == list(range(1, 37))
+    assert {"rank", "key", "object_dof", "controllable_dof", "uncontrollable_dof", "idle_dof", "n_joints",
+            "n_actuators", "primitives_met", "reference_singular", "dexterity", "motion", "motion_verdict"} <= set(df.columns)
+    assert pd.read_parquet(tmp_path / "ranked.parquet").shape == df.shape
+
+
+def test_dedupe_merges_only_equal_scores():
+    """Every member of an orbit (the layouts merged into one row) scores like its representative."""
+    cat = generate.catalog(load_space("search_spaces/two_finger.yaml"))
+    L = generate.chunk_layouts(cat, generate.chunks(cat, 1500)[9])
+    L = L[generate.canonical_mask(cat, L)][::5]
+    r0 = screen.screen(cat, L, seed=0)
+    cols = ["object_dof", "uncontrollable_dof", "idle_dof", "reference_singular", "n_joints"]
+    checked = 0
+    for g in cat.symmetries[1:]:
+        img = g.choice_map[L]
+        ok = (img >= 0).all(1)
+        img = np.sort(img[ok], 1)
+        assert (generate.canonical_form(cat, img) == L[ok]).all()  # merged into the representative
+        r1 = screen.screen(cat, img, seed=1)
+        for c in cols:
+            assert (getattr(r0, c)[ok] == getattr(r1, c)).all(), (g.name, c)
+        assert (r0.primitives[ok] == r1.primitives).all(), g.name
+        assert np.allclose(r0.dexterity[ok], r1.dexterity, rtol=1e-9, atol=1e-12)
+        checked += int(ok.sum())
+    assert checked > 100
+
+
+def test_primitives_on_paper_hands():
+    expect = {
+        "2F-2RR": {"lift": True, "slide_x": True, "pitch": True, "roll": False, "writing": False, "twist": False},
+        "3F-3RR": {"lift": True, "roll": True, "twist": False, "writing": False},
+    }
+    for name, exp in expect.items():
+        hand = load_hand(f"search_spaces/hands/{name}.yaml")
+        fig = numeric.figures(hand)
+        got = {n: prim.meets(hand, PrimitiveSpec(n, prim.LIBRARY[n].motion), fig=fig).met for n in exp}
+        assert got == exp, name
+    # 2F-2RR: roll is in the motion set (finite) but it is the uncontrollable rotation
+    hand = load_hand("search_spaces/hands/2F-2RR.yaml")
+    r = prim.meets(hand, PrimitiveSpec("roll", "R(O,x)"))
+    assert (r.contained, r.uncontrollable_overlap, r.met) == ("finite", 1, False)
+
+
+def test_screen_primitives_agree_on_paper_space(tmp_path):
+    r = ec.enumerate_space("search_spaces/paper_2F-2RR.yaml", tmp_path, top=1, progress=False, report=False)
+    row = r.table.iloc[0]
+    assert row["stage"] == "full" and row["object_dof"] == 4 and row["uncontrollable_dof"] == 1
+    assert set(row["primitives"].split(";")) == {"lift", "slide_x", "pitch"}
+    assert (tmp_path / "hands" / "rank-0001.yaml").exists()
+    load_hand(tmp_path / "hands" / "rank-0001.yaml")
+
+
+class _Killed(Exception):
+    pass
+
+
+def test_resume_after_kill_gives_same_table(tmp_path, monkeypatch):
+    full = tmp_path / "full"
+    _run(full, top=1, chunk_size=4)
+    calls = {"n": 0}
+    real = ec._screen_task
+
+    def dying(task):
+        calls["n"] += 1
+        if calls["n"] > 5:
+            raise _Killed
+        return real(task)
+
+    part = tmp_path / "part"
+    monkeypatch.setattr(ec, "_screen_task", dying)
+    with pytest.raises(_Killed):
+        _run(part, top=1, chunk_size=4)
+    assert len(list((part / "checkpoint").glob("chunk-*.parquet"))) == 5
+    monkeypatch.setattr(ec, "_screen_task", real)
+    _run(part, top=1, chunk_size=4)
+    assert (part / "ranked.csv").read_bytes() == (full / "ranked.csv").read_bytes()
+
+
+@pytest.mark.slow
+def test_sigkill_and_resume(tmp_path):
+    args = [sys.executable, "-m", "handsearch.enumerate_cmd", "search_spaces/two_finger.yaml", "--limit", "30000",
+            "--chunk-size", "1024", "--top", "0", "--no-progress"]
+    ref = subprocess.run(args + ["--out", str(tmp_path / "ref")], check=True, capture_output=True)
+    assert ref.returncode == 0
+    out = tmp_path / "killed"
+    p = subprocess.Popen(args + ["--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.time()
+    while len(list((out / "checkpoint").glob("chunk-*.parquet"))) < 4 and time.time() - t0 < 120:
+        time.sleep(0.05)
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    assert not (out / "ranked.csv").exists()
+    subprocess.run(args + ["--out", str(out)], check=True, capture_output=True)
+    assert (out / "ranked.csv").read_bytes() == (tmp_path / "ref" / "ranked.csv").read_bytes()
+
+
+def test_csv_identical_for_jobs_1_and_2(tmp_path):
+    a = _run(tmp_path / "j1", top=2, jobs=1, chunk_size=8)
+    b = _run(tmp_path / "j2", top=2, jobs=2, chunk_size=8)
+    assert (tmp_path / "j1" / "ranked.csv").read_bytes() == (tmp_path / "j2" / "ranked.csv").read_bytes()
+    assert a.counts == b.counts
+
+
+def test_report_and_manifest(tmp_path):
+    ec.enumerate_space(QS, tmp_path, top=1, progress=False, report=True)
+    import json
+
+    m = json.loads((tmp_path / "manifest.json").read_text())
+    assert m["counts"]["candidates"] == 64 and m["seed"] == 0 and "numpy" in m["versions"]
+    html = (tmp_path / "report.html").read_text()
+    assert "figures/rank-0001.png" in html and "http" not in html
+    assert (tmp_path / "figures" / "rank-0001.png").stat().st_size > 1000
+    assert (tmp_path / "ranked.md").read_text().startswith("# handsearch enumerate quickstart")
+
+
+def test_bad_space_file_cli_error(tmp_path, capsys):
+    p = tmp_path / "bad.yaml"
+    p.write_text("name: b\nfingers: 2\npalm: {bases: {pattern: opposed}}\nfinger: {topologies: [RZ], axes: [x]}\n")
+    assert ec.main([str(p), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "bad.yaml: finger.topologies[0]: must be a string of joint letters" in err

@@ -1,0 +1,98 @@
+"""Enumeration: counts checked by hand, streaming, canonical keys, symmetries."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from handsearch import generate, numeric
+from handsearch.space import load_space, loads
+
+TINY = """
+name: tiny
+fingers: 2
+palm: {bases: {pattern: opposed, radius: 30}}
+finger: {topologies: [RR], axes: [y, z], length: 40, contact: {radius: 15, height: 60}}
+"""
+
+
+def test_counts_by_hand():
+    # one finger: RR with 2 axis words per joint: 4 combinations, all distinct designs.
+    # raw = 2 bases ordered (2 ways) x 4 x 4 = 32; candidates: fingers unlabelled, one per
+    # base: 4 x 4 = 16; unique: rot180 swaps the bases (y, z are symmetric), mirror0 and
+    # mirror90 act as identity / swap: orbits {(a, b), (b, a)}: 4 + C(4, 2) = 10.
+    c = generate.counts(generate.catalog(loads(TINY)))
+    assert (c.raw, c.candidates, c.unique) == (32, 16, 10)
+
+
+def test_counts_parallel_and_invalid():
+    # axes [y, parallel]: first joint must be y (parallel is invalid there), second y or
+    # parallel(=y): raw 4 combinations per finger, 1 distinct design.
+    sp = loads(TINY.replace("axes: [y, z]", "axes: [y, parallel]"))
+    cat = generate.catalog(sp)
+    c = generate.counts(cat)
+    assert (c.raw, c.candidates, c.unique) == (2 * 4 * 4, 1, 1)
+    # a U with parallel axes is invalid: UR over [y, z]: U axes (y,z),(z,y) valid -> 2 x 2
+    sp = loads(TINY.replace("topologies: [RR]", "topologies: [UR]"))
+    cat = generate.catalog(sp)
+    assert cat.base_start[1] == 4
+
+
+def test_circle_counts_by_hand():
+    # 4 bases, 2 fingers, 1 design (RR tangential): C(4,2) = 6 candidates; the square's 8
+    # symmetries leave 2 orbits (adjacent, opposed)
+    sp = loads(TINY.replace("pattern: opposed, radius: 30", "pattern: circle, radius: 30, count: 4")
+               .replace("axes: [y, z]", "axes: [tangential]"))
+    cat = generate.catalog(sp)
+    assert len(cat.symmetries) == 8
+    c = generate.counts(cat)
+    assert (c.raw, c.candidates, c.unique) == (12, 6, 2)
+
+
+def test_streaming_equals_brute_force():
+    sp = load_space("search_spaces/quickstart.yaml")
+    cat = generate.catalog(sp)
+    streamed = {tuple(r) for r in generate.iter_layouts(cat, size=7)}
+    # brute force: every candidate, mapped to the min of its orbit
+    allrows = np.concatenate([generate.chunk_layouts(cat, ch) for ch in generate.chunks(cat, 1000)])
+    reps = {tuple(r) for r in generate.canonical_form(cat, allrows)}
+    assert streamed == reps
+    assert len(streamed) == generate.counts(cat).unique
+
+
+def test_chunks_cover_stream_once():
+    cat = generate.catalog(load_space("search_spaces/quickstart.yaml"))
+    for size in (1, 5, 64, 1000):
+        rows = np.concatenate([generate.chunk_layouts(cat, ch) for ch in generate.chunks(cat, size)])
+        assert len(rows) == sum(cat.segment_sizes)
+        assert len({tuple(r) for r in rows}) == len(rows)
+
+
+def test_symmetric_images_are_congruent():
+    cat = generate.catalog(load_space("search_spaces/two_finger.yaml"))
+    rows = generate.chunk_layouts(cat, generate.chunks(cat, 500)[7])
+    for g in cat.symmetries[1:]:
+        img = g.choice_map[rows[:50]]
+        ok = (img >= 0).all(1)
+        for a, b in zip(rows[:50][ok][:5], np.sort(img[ok], 1)[:5]):
+            ha, hb = generate.build_hand(cat, a), generate.build_hand(cat, b)
+            fa, fb = numeric.figures(ha), numeric.figures(hb)
+            assert fa.generic.key() == fb.generic.key()
+
+
+def test_build_hand_names_and_actuation():
+    cat = generate.catalog(load_space("search_spaces/paper_3F-2UR1RR.yaml"))
+    (row,) = list(generate.iter_layouts(cat))
+    hand = generate.build_hand(cat, row)
+    assert [j.name for j in hand.joints] == ["A1", "B1", "A2", "B2", "A3", "B3"]
+    assert hand.actuated == ("A1.1", "A1.2", "B1", "A2.1", "A2.2", "B2", "A3", "B3")
+
+
+@pytest.mark.slow
+def test_sampling_is_seeded():
+    cat = generate.catalog(load_space("search_spaces/three_finger.yaml"))
+    a = generate.sample_layouts(cat, 50, seed=3, index=1)
+    b = generate.sample_layouts(cat, 50, seed=3, index=1)
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    for k, rows in a.items():
+        assert np.array_equal(generate.canonical_form(cat, rows), rows)

@@ -1,0 +1,64 @@
+"""The batched screen agrees with the numeric engine (the judge)."""
+
+import numpy as np
+import pytest
+
+from handsearch import generate, numeric, screen, screws
+from handsearch.space import load_space
+
+
+def _sample(space, n, seed=0, chunk=1):
+    cat = generate.catalog(load_space(space))
+    L = generate.chunk_layouts(cat, generate.chunks(cat, 2048)[chunk])
+    L = L[generate.canonical_mask(cat, L)]
+    idx = np.random.default_rng(seed).choice(len(L), min(n, len(L)), replace=False)
+    return cat, L[np.sort(idx)]
+
+
+@pytest.mark.parametrize("space,chunk", [("search_spaces/two_finger.yaml", 5), ("search_spaces/quickstart.yaml", 0)])
+def test_reference_figures_equal_numeric(space, chunk):
+    cat, L = _sample(space, 40, chunk=chunk)
+    r = screen.screen(cat, L)
+    for b, row in enumerate(L):
+        hand = generate.build_hand(cat, row, actuated=r.actuated_names(cat, L, b))
+        m = numeric.build(hand)
+        f = numeric.figures_at(m, numeric.reference_config(m))
+        assert (r.ref_object_dof[b], r.ref_idle_dof[b], r.ref_uncontrollable_dof[b]) == (
+            f.object_dof, f.idle_dof, f.uncontrollable_dof), generate.layout_key(cat, row)
+
+
+def test_generic_figures_equal_numeric():
+    cat, L = _sample("search_spaces/two_finger.yaml", 30, seed=2, chunk=11)
+    r = screen.screen(cat, L, seed=0)
+    assert r.converged.all()
+    for b, row in enumerate(L):
+        hand = generate.build_hand(cat, row)
+        F = numeric.figures(hand)
+        got = (r.object_dof[b], r.idle_dof[b], r.uncontrollable_dof[b], bool(r.reference_singular[b]))
+        assert got == (F.object_dof, F.idle_dof, F.uncontrollable_dof, F.reference_singular), generate.layout_key(cat, row)
+
+
+def test_paper_hands():
+    for name, dof, unc in [("paper_2F-2RR", 4, 1), ("paper_3F-3RR", 3, 0), ("paper_3F-2UR1RR", 5, 0)]:
+        cat = generate.catalog(load_space(f"search_spaces/{name}.yaml"))
+        L = np.array(list(generate.iter_layouts(cat)))
+        r = screen.screen(cat, L)
+        assert (r.object_dof[0], r.uncontrollable_dof[0]) == (dof, unc), name
+
+
+def test_batched_exp_log_match_screws():
+    rng = np.random.default_rng(0)
+    xi = rng.standard_normal((50, 6)) * 0.7
+    xi[:5, :3] *= 1e-6
+    g = screen.exp6_batch(xi)
+    for k in range(50):
+        assert np.allclose(g[k], screws.exp6(xi[k]), atol=1e-12)
+        assert np.allclose(screen.log6_batch(g[k][None])[0], screws.log6(g[k]), atol=1e-9)
+
+
+def test_dexterity_range_and_rank():
+    cat, L = _sample("search_spaces/two_finger.yaml", 200, chunk=3)
+    r = screen.screen(cat, L, perturb=False)
+    assert ((r.dexterity >= 0) & (r.dexterity <= 1)).all()
+    M = np.random.default_rng(1).standard_normal((10, 6, 4))
+    assert (screen.batch_rank(M) == 4).all()
