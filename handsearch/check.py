@@ -194,3 +194,29 @@ def check(hand: HandSpec, product: Product, seed: int = 0, locked=(), directions
     model = numeric.build(hand, locked=locked)
     res = check_model(model, product, seed=seed, directions=directions)
     return CheckResult(**{**{f: getattr(res, f) for f in res.__slots__}, "locked": tuple(locked)})
+
+
+def contained_in_motion(hand: HandSpec, product: Product, seed: int = 0, locked=(), directions: int = 4) -> str:
+    """Only the containment half of :func:`check`: is ``product`` inside the motion set?
+
+    ``finite``, ``first-order`` or ``no`` (same sampling and thresholds as :func:`check`,
+    fewer directions): what :mod:`handsearch.primitives` needs, at half the cost.
+
+    Examples
+    --------
+    >>> from handsearch.load import load_hand
+    >>> from handsearch.expr import parse
+    >>> hand = load_hand("search_spaces/hands/2F-2RR.yaml")
+    >>> contained_in_motion(hand, parse("G(y)", hand)), contained_in_motion(hand, parse("T(y)", hand))
+    ('finite', 'no')
+    """
+    model = numeric.build(hand, locked=locked)
+    rng = np.random.default_rng(seed)
+    scales = adapted_scales(model)
+    ptw = product_twists(model, product)
+    if len(ptw) == 0:
+        return "finite"
+    cdirs = [rng.standard_normal(len(ptw)) for _ in range(directions)]
+    cdirs = [c / np.linalg.norm(c) for c in cdirs]
+    r_in = [max(numeric.member_residual(model, numeric.fk(ptw, t * c)) for c in cdirs) for t in scales]
+    return _order(r_in, scales)

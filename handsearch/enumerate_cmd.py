@@ -9,14 +9,14 @@ Stages:
    finished chunk is written to ``OUT/checkpoint/chunk-NNNNNN.parquet`` (atomically), so
    a killed run started again skips the chunks it has and gives the same table.
 2. **rank** -- feasible first, then the space's ``rank_by``, then the key.
-3. **full** -- the top ``--top`` layouts get :func:`handsearch.analysis.analyze` and the
-   finite primitive checks (:func:`handsearch.primitives.meets`); their rows take the
-   judge's figures, the table is re-ranked, and any layout that entered the top is
-   analysed too, until the top is stable (every row in it analysed in full) or
-   ``MAX_FULL_FACTOR · top`` layouts have been analysed (results cached in
-   ``OUT/checkpoint/full/``; ``manifest.json`` says ``top_all_full``).  The screen's
-   primitives are first-order tests, an upper bound of the finite ones, so a layout only
-   moves down when analysed: the loop converges to the true top.
+3. **judge** -- layouts in the top ``--top`` get the numeric judge (generic figures and
+   finite primitive checks, ``stage = 'verified'``), the table is re-ranked, and layouts
+   entering the top are judged too, until the top is stable or ``MAX_FULL_FACTOR · top``
+   layouts have been judged (cached in ``OUT/checkpoint/verify/``; ``manifest.json`` says
+   ``top_stable``).  The screen's primitives are first-order tests, an upper bound of the
+   finite ones, so a layout only moves down when judged: the loop converges to the true top.
+   The final top then gets :func:`handsearch.analysis.analyze` (composition, verdict,
+   derivation; ``stage = 'full'``, cached in ``OUT/checkpoint/full/``).
 4. **export** -- :mod:`handsearch.export`.
 
 Spaces with ``sample: N`` are sampled instead (N seeded random layouts, deduped by key).
@@ -47,7 +47,7 @@ __all__ = ["CHUNK", "RunSummary", "add_parser", "run", "enumerate_space", "main"
 
 log = logging.getLogger(__name__)
 CHUNK = 2048  #: default chunk size (candidate layouts per screened batch)
-MAX_FULL_FACTOR = 10  #: at most MAX_FULL_FACTOR·top layouts (and at least 50) are analysed in full
+MAX_FULL_FACTOR = 25  #: at most MAX_FULL_FACTOR·top layouts (and at least 100) are judged
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,8 +84,8 @@ def _screen_task(task) -> tuple[int, pd.DataFrame]:
 
 
 def _full_task(task) -> tuple[str, dict]:
-    key, row, seed = task
-    return key, score.full_scores(_CAT, pd.Series(row), seed=seed)
+    key, row, seed, analyse = task
+    return key, score.full_scores(_CAT, pd.Series(row), seed=seed, analyse=analyse)
 
 
 # -------------------------------------------------------------------------- helpers
@@ -187,8 +187,8 @@ def _apply_full(df: pd.DataFrame, full: dict[str, dict]) -> pd.DataFrame:
     return df
 
 
-def _full_path(ck: Path, key: str) -> Path:
-    return ck / "full" / (hashlib.sha1(key.encode()).hexdigest() + ".json")
+def _full_path(ck: Path, key: str, stage: str = "full") -> Path:
+    return ck / stage / (hashlib.sha1(key.encode()).hexdigest() + ".json")
 
 
 # ------------------------------------------------------------------------------ run
@@ -243,31 +243,53 @@ def enumerate_space(
             df = df.drop_duplicates("key", keep="first").reset_index(drop=True)
         ranked = score.rank(df, space.rank_by, space.constraints)
 
-        # full analysis of the top, until the top is stable
+        # the judge on layouts entering the top, until the top is stable; then the full
+        # analysis (composition, verdict, derivation) of the final top
         t2 = time.perf_counter()
-        full: dict[str, dict] = {}
-        (ck / "full").mkdir(exist_ok=True)
-        budget = max(50, MAX_FULL_FACTOR * top)
-        while True:
-            head = ranked.head(top)
-            need = [k for k in head["key"] if k not in full][: max(0, budget - len(full))]
-            if not need:
-                break
-            log.info("full analysis of %d layout(s) entering the top %d (%d analysed so far)", len(need), top, len(full))
+        judged: dict[str, dict] = {}
+        for stage in ("verify", "full"):
+            (ck / stage).mkdir(exist_ok=True)
+        budget = max(100, MAX_FULL_FACTOR * top)
+        fbar = tqdm(total=min(top, len(ranked)), unit="layout", file=sys.stderr, disable=not progress,
+                    desc=f"verify top {space.name}", dynamic_ncols=True)
+
+        def judge(keys, stage, store):
             fresh = []
-            for k in need:
-                p = _full_path(ck, k)
+            for k in keys:
+                p = _full_path(ck, k, stage)
                 if p.exists():
-                    full[k] = json.loads(p.read_text())
+                    store[k] = json.loads(p.read_text())
+                    fbar.update(1)
                 else:
                     fresh.append(k)
             rows = {k: ranked.loc[ranked["key"] == k].iloc[0].to_dict() for k in fresh}
-            for k, vals in _map(pool, _full_task, [(k, rows[k], seed) for k in fresh]):
-                export.atomic_write(_full_path(ck, k), json.dumps(vals, sort_keys=True, default=str))
-                full[k] = json.loads(_full_path(ck, k).read_text())
-            cols = {k: {c: v for c, v in d.items() if c not in ("analysis", "primitive_results")} for k, d in full.items()}
-            ranked = score.rank(_apply_full(ranked.drop(columns=["rank", "feasible", "violations"]), cols),
-                                space.rank_by, space.constraints)
+            for k, vals in _map(pool, _full_task, [(k, rows[k], seed, stage == "full") for k in fresh]):
+                export.atomic_write(_full_path(ck, k, stage), json.dumps(vals, sort_keys=True, default=str))
+                store[k] = json.loads(_full_path(ck, k, stage).read_text())
+                fbar.update(1)
+
+        def rerank(store):
+            cols = {k: {c: v for c, v in d.items() if c not in ("analysis", "primitive_results")}
+                    for k, d in store.items()}
+            return score.rank(_apply_full(ranked.drop(columns=["rank", "feasible", "violations"]), cols),
+                              space.rank_by, space.constraints)
+
+        while True:
+            need = [k for k in ranked.head(top)["key"] if k not in judged][: max(0, budget - len(judged))]
+            if not need:
+                break
+            fbar.total = max(fbar.total, len(judged) + len(need))
+            log.info("judging %d layout(s) entering the top %d (%d judged so far)", len(need), top, len(judged))
+            judge(need, "verify", judged)
+            ranked = rerank(judged)
+        stable = all(k in judged for k in ranked.head(top)["key"])
+        final: dict[str, dict] = {}
+        fbar.set_description(f"full analysis {space.name}")
+        fbar.reset(total=min(top, len(ranked)))
+        judge(list(ranked.head(top)["key"]), "full", final)
+        full = {**judged, **final}
+        ranked = rerank(full)
+        fbar.close()
         t_full = time.perf_counter() - t2
     finally:
         if pool is not None:
@@ -282,11 +304,12 @@ def enumerate_space(
         "full": int((ranked["stage"] == "full").sum()) if len(ranked) else 0,
         "reference_singular": int(ranked["reference_singular"].sum()) if len(ranked) else 0,
         "not_converged": int((~ranked["converged"].astype(bool)).sum()) if len(ranked) else 0,
-        "top_all_full": bool((ranked.head(top)["stage"] == "full").all()) if len(ranked) else True,
+        "judged": len(judged),
+        "top_stable": bool(stable),
     }
-    if not counts["top_all_full"]:
-        log.warning("the top %d is not stable after %d full analyses: rows with stage 'screen' "
-                    "in it carry screen figures (first-order primitives)", top, max(50, MAX_FULL_FACTOR * top))
+    if not counts["top_stable"]:
+        log.warning("the top %d is not stable after %d judged layouts: rows with stage 'screen' "
+                    "in it carry screen figures (first-order primitives)", top, max(100, MAX_FULL_FACTOR * top))
     title = f"handsearch enumerate {space.name}"
     export.write_tables(ranked, out)
     export.write_markdown(ranked, out, title, counts)

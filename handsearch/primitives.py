@@ -178,14 +178,14 @@ def meets(
     hand: HandSpec, spec: PrimitiveSpec, fig: numeric.NumericFigures | None = None, seed: int = 0
 ) -> PrimitiveResult:
     """Does ``hand`` meet primitive ``spec``?  (definition in the module docstring)."""
-    from .check import check  # written alongside; imported lazily
+    from .check import contained_in_motion
 
     p = product(spec, hand)
     fig = numeric.figures(hand, seed=seed) if fig is None else fig
     L = hand.length_scale()
     unc = fig.generic.uncontrollable_twists if fig.reference_singular else fig.reference.uncontrollable_twists
     ov = overlap_dim(algebra(p), unc, L)
-    contained = check(hand, p, seed=seed).contained
+    contained = contained_in_motion(hand, p, seed=seed)
     return PrimitiveResult(spec.name, str(p), contained == "finite" and ov == 0, contained, ov)
 
 

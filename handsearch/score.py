@@ -147,45 +147,52 @@ def rank(df: pd.DataFrame, rank_by: tuple[RankKey, ...], constraints: Constraint
     return out[[c for c in COLUMNS if c in out.columns] + extra]
 
 
-def full_scores(cat: Catalog, row: pd.Series, seed: int = 0) -> dict:
-    """The full analysis of one ranked layout: analysis.analyze + finite primitive checks.
+def full_scores(cat: Catalog, row: pd.Series, seed: int = 0, analyse: bool = True) -> dict:
+    """The judge's scores of one ranked layout: numeric figures and finite primitive checks.
 
-    Returns the columns it replaces (``stage = 'full'``) plus ``analysis`` (the JSON of
-    :func:`handsearch.analysis.analyze`) and ``primitive_results``.
+    With ``analyse`` (the final top-K) also :func:`handsearch.analysis.analyze`: the
+    motion's composition, its verdict and the derivation (``stage = 'full'``); without it
+    (the refinement of the ranking) only the figures and primitives (``stage = 'verified'``),
+    which are the same numbers the full stage gives.  Returns the columns it replaces plus
+    ``primitive_results`` (and ``analysis``, the JSON of ``analyze``).
     """
-    from .analysis import analyze
-
     choices = [int(c) for c in str(row["choices"]).split()]
     actuated = tuple(str(row["actuated"]).split())
     hand = generate.build_hand(cat, choices, actuated=actuated)
-    res = analyze(hand, seed=seed)
     fig = numeric.figures(hand, seed=seed)
     space: Space = cat.space
     pres = [prim.meets(hand, p, fig=fig, seed=seed) for p in space.primitives]
     met = [r.name for r in pres if r.met]
     req = space.constraints.required_primitives
-    d = res.to_dict()
+    g, ref = fig.generic, fig.reference
     out = {
-        "stage": "full",
-        "object_dof": int(res.object_dof),
-        "uncontrollable_dof": int(res.uncontrollable_dof),
-        "controllable_dof": int(res.object_dof - res.uncontrollable_dof),
-        "idle_dof": int(res.idle_dof),
-        "cgk_mobility": int(res.cgk_mobility),
-        "reference_singular": bool(res.reference_singular),
-        "ref_object_dof": int(d["reference"].get("object_dof", row["ref_object_dof"])),
-        "ref_uncontrollable_dof": int(d["reference"].get("uncontrollable_dof", row["ref_uncontrollable_dof"])),
-        "ref_idle_dof": int(d["reference"].get("idle_dof", row["ref_idle_dof"])),
+        "stage": "full" if analyse else "verified",
+        "object_dof": int(g.object_dof),
+        "uncontrollable_dof": int(g.uncontrollable_dof),
+        "controllable_dof": int(g.object_dof - g.uncontrollable_dof),
+        "idle_dof": int(g.idle_dof),
+        "cgk_mobility": int(hand.cgk_mobility()),
+        "reference_singular": bool(fig.reference_singular),
+        "ref_object_dof": int(ref.object_dof),
+        "ref_uncontrollable_dof": int(ref.uncontrollable_dof),
+        "ref_idle_dof": int(ref.idle_dof),
         "primitives_met": len(met),
         "primitives": ";".join(met),
         "required_missing": ";".join(r for r in req if r not in met),
-        "motion": str(res.motion),
-        "motion_verdict": str(res.motion_verdict),
-        "uncontrollable_motion": str(res.uncontrollable_motion),
     }
     for r in pres:
         out[f"p_{r.name}"] = bool(r.met)
-    out["analysis"] = d
+    if analyse:
+        from .analysis import analyze
+
+        res = analyze(hand, seed=seed)
+        d = res.to_dict()
+        out.update(
+            motion=str(res.motion),
+            motion_verdict=str(res.motion_verdict),
+            uncontrollable_motion=str(res.uncontrollable_motion),
+            analysis=d,
+        )
     out["primitive_results"] = [
         {"name": r.name, "motion": r.motion, "met": r.met, "contained": r.contained,
          "uncontrollable_overlap": r.uncontrollable_overlap}

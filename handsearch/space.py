@@ -4,7 +4,7 @@ A design space says how many fingers a hand has, where their bases may sit on th
 which chains (joint-letter strings such as ``RR`` or ``UR``) and joint axes each finger
 may use, the finger length and contact, the actuation policy, the target manipulation
 primitives, the constraints and the ranking order.  The schema is documented in
-``search_spaces/SPACES.md``; every rule broken raises a one-line
+``search_spaces/README.md``; every rule broken raises a one-line
 :class:`~handsearch.errors.SpecError` naming the file, the key path and the rule.
 
 Geometry of a generated finger (palm frame, palm normal ``z``, palm centre at the origin):

@@ -1,6 +1,6 @@
 # quickstart: two opposed fingers, RR or UR chains -- runs in seconds.
 #   handsearch enumerate search_spaces/quickstart.yaml
-# Schema: search_spaces/SPACES.md.  Geometry: bases at (+-30, 0, 0); each finger's
+# Schema: search_spaces/README.md.  Geometry: bases at (+-30, 0, 0); each finger's
 # joints stand on the vertical through its base up to height 40; the fingertip contact
 # (point contact with friction) sits at radius 15, height 60, leaning inward like the
 # paper's 2F-2RR hand (which is one of these layouts).

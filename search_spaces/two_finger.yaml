@@ -1,6 +1,6 @@
 # two_finger: every two-finger layout on a four-base palm -- exhaustively enumerable.
 #   handsearch enumerate search_spaces/two_finger.yaml --jobs 2
-# Schema: search_spaces/SPACES.md.  Bases on a circle of radius 30 at 0, 90, 180 and
+# Schema: search_spaces/README.md.  Bases on a circle of radius 30 at 0, 90, 180 and
 # 270 degrees; two fingers take two distinct bases (adjacent or opposed).  Chains of
 # two or three joints; every joint axis is one of the palm's x, y, z or a relation
 # (radial, tangential, parallel to the previous joint).  Joints stand on the vertical
