@@ -28,7 +28,7 @@ from . import numeric
 from .check import check
 from .describe import Description, describe
 from .spec import HandSpec
-from .subgroups import Product, Subgroup
+from .subgroups import Product
 
 __all__ = ["ActuatorReport", "AnalysisResult", "actuator_sets", "analyze"]
 
@@ -220,7 +220,3 @@ def actuator_sets(hand: HandSpec, size: int, seed: int = 0, samples: int = 5) ->
             }
         )
     return ActuatorReport(hand.name, size, math.comb(len(joints), size), tuple(rigid), tuple(not_rigid))
-
-
-def _unused(_: Subgroup) -> None:  # pragma: no cover - keeps Subgroup import for type hints
-    return None

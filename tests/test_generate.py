@@ -1,6 +1,5 @@
 """Enumeration: counts checked by hand, streaming, canonical keys, symmetries."""
 
-import itertools
 
 import numpy as np
 import pytest
