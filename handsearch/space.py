@@ -324,6 +324,11 @@ def _axis_option(v: Any, src: str, key: str) -> AxisOption:
     if isinstance(v, str) and v.strip() in RELATIONAL_AXES:
         w = v.strip()
         return AxisOption(RELATIONAL_AXES[w], w)
+    if isinstance(v, str) and v.strip().lstrip("-") not in ("x", "y", "z"):
+        raise SpecError(
+            src, key, "must be one of x, y, z, -x, -y, -z, normal, radial, tangential, parallel or a 3-vector, "
+            f"got {v.strip()!r}"
+        )
     vec = parse_axis(v, src, key)
     if isinstance(v, str):
         return AxisOption(v.strip(), "fixed", vec)
