@@ -108,6 +108,11 @@ def analyze(hand: HandSpec, seed: int = 0, samples: int = 5, symbolic: bool = Tr
             f"{r.object_dof}, idle DOF {r.idle_dof}, uncontrollable DOF {r.uncontrollable_dof}, "
             f"where generic configurations near it give {g.object_dof}, {g.idle_dof}, {g.uncontrollable_dof}"
         )
+    if fig.moved and not all(fig.moved) and fig.config_dof > 0:
+        notes.append(
+            f"{fig.moved.count(False)} of {len(fig.moved)} sampled configurations could not leave the reference "
+            "pose (Newton failed): the generic figures rest on the others"
+        )
     if not fig.samples_agree:
         notes.append("sampled configurations disagree; the figures given are the most frequent ones")
     cgk = hand.cgk_mobility()

@@ -112,6 +112,7 @@ class NumericFigures:
     reference: Figures
     samples: tuple[Figures, ...] = field(repr=False)
     configs: tuple[Config, ...] = field(repr=False, compare=False)
+    moved: tuple[bool, ...] = field(default=(), repr=False, compare=False)  #: samples that left the reference
 
     object_dof = property(lambda s: s.generic.object_dof)
     config_dof = property(lambda s: s.generic.config_dof)
@@ -303,10 +304,13 @@ def figures(hand: HandSpec, samples: int = 5, seed: int = 0, locked=None) -> Num
     configs = sample_configs(model, samples, seed)
     per = tuple(figures_at(model, c, locked) for c in configs)
     ref = figures_at(model, reference_config(model), locked)
-    keys = [f.key() for f in per]
+    moved = tuple(bool(np.abs(c.theta).max(initial=0.0) > 1e-6) for c in configs)
+    # a sample whose walk could not leave the reference says nothing generic
+    pool = [f for f, m in zip(per, moved) if m] or list(per)
+    keys = [f.key() for f in pool]
     best = max(set(keys), key=lambda k: (keys.count(k), k[1]))
-    generic = per[keys.index(best)]
-    return NumericFigures(generic=generic, reference=ref, samples=per, configs=configs)
+    generic = pool[keys.index(best)]
+    return NumericFigures(generic=generic, reference=ref, samples=per, configs=configs, moved=moved)
 
 
 # ------------------------------------------------------------------------ membership
