@@ -15,3 +15,12 @@ def _at_root(monkeypatch):
 
 def pytest_configure(config):
     os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+# CI runs hypothesis derandomized: the same examples every run, so a red CI is reproducible
+# (locally the default profile explores new examples each run and keeps failures in .hypothesis/).
+from hypothesis import settings as _hyp_settings  # noqa: E402
+
+_hyp_settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
+if os.environ.get("CI"):
+    _hyp_settings.load_profile("ci")
