@@ -12,7 +12,8 @@ A residual that stays at solver precision at every scale means the containment h
 for finite displacements; one that shrinks like ``t²`` (or faster) means only the
 tangent spaces agree; one that shrinks like ``t`` means not even they do.  The verdict
 is ``finite`` (both containments finite), ``first-order`` (both at least first order)
-or ``no``.
+or ``no``; ``inconclusive`` when the hand is so close to a singular pose at the reference
+(limb Jacobian ``σ_min/σ_max`` below 1/60) that the sample sizes cannot shrink enough.
 
 Examples
 --------
@@ -42,6 +43,7 @@ __all__ = ["FINITE_TOL", "SCALES", "CheckResult", "check", "check_model", "produ
 SCALES = (0.04, 0.02, 0.01, 0.005)  #: sample sizes (scaled units: radians and lengths / L)
 FINITE_TOL = 1e-8  #: residual (scaled units) below which a sample counts as reached
 ORDER_SLOPE = 1.6  #: log-log slope at or above which a residual counts as O(t²)
+MIN_FACTOR = 0.05  #: smallest shrink factor of the sample sizes (see :func:`adapted_scales`)
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,6 +60,7 @@ class CheckResult:
     residual_claim_in_motion: tuple[float, ...]
     residual_motion_in_claim: tuple[float, ...]
     locked: tuple[str, ...] = field(default=())
+    conditioning: float = 1.0  #: smallest σ_min/σ_max of the limbs' Jacobians at the reference
 
     def to_dict(self) -> dict:
         return {
@@ -68,6 +71,7 @@ class CheckResult:
             "claimed_dim": self.claimed_dim,
             "object_dof": self.object_dof,
             "locked": list(self.locked),
+            "conditioning": float(f"{self.conditioning:.3e}"),
             "residuals": {
                 "scales": list(self.scales),
                 "claim_in_motion": [float(f"{r:.3e}") for r in self.residual_claim_in_motion],
@@ -94,13 +98,8 @@ def product_dim(twists: np.ndarray, rng: np.random.Generator) -> int:
     return best
 
 
-def adapted_scales(model: numeric.Model) -> tuple[float, ...]:
-    """:data:`SCALES` shrunk for badly conditioned hands.
-
-    Near a singular pose the region where a limb reaches every nearby displacement is
-    small (about ``σ_min / σ_max`` of the hand's size), so samples of fixed size would leave
-    it; the sizes are multiplied by ``clip(3 σ_min/σ_max, 0.05, 1)`` over the limbs' Jacobians.
-    """
+def conditioning(model: numeric.Model) -> float:
+    """Smallest ``σ_min / σ_max`` (nonzero singular values) of the limbs' Jacobians at the reference."""
     worst = 1.0
     ref = numeric.reference_config(model)
     for i, tw in enumerate(model.limbs):
@@ -111,7 +110,19 @@ def adapted_scales(model: numeric.Model) -> tuple[float, ...]:
         nz = sv[sv > numeric.RANK_TOL * max(1.0, sv[0])]
         if len(nz):
             worst = min(worst, float(nz[-1] / nz[0]))
-    f = float(np.clip(3.0 * worst, 0.05, 1.0))
+    return worst
+
+
+def adapted_scales(model: numeric.Model) -> tuple[float, ...]:
+    """:data:`SCALES` shrunk for badly conditioned hands.
+
+    Near a singular pose the region where a limb reaches every nearby displacement is
+    small (about ``σ_min / σ_max`` of the hand's size), so samples of fixed size would leave
+    it; the sizes are multiplied by ``clip(3 σ_min/σ_max, MIN_FACTOR, 1)`` over the limbs'
+    Jacobians.  Below ``MIN_FACTOR`` the solver's precision could no longer separate ``t²``
+    from zero: such hands get the verdict ``inconclusive`` instead of ``no``.
+    """
+    f = float(np.clip(3.0 * conditioning(model), MIN_FACTOR, 1.0))
     return tuple(t * f for t in SCALES)
 
 
@@ -172,6 +183,10 @@ def check_model(model: numeric.Model, product: Product, seed: int = 0, direction
     includes = _order(r_out, scales)
     rank = {"finite": 2, "first-order": 1, "no": 0}
     verdict = min(contained, includes, key=rank.__getitem__)
+    cond = conditioning(model)
+    if verdict != "finite" and 3.0 * cond < MIN_FACTOR:
+        # too close to a singular pose for the sizes the solver can resolve
+        verdict = "inconclusive"
     return CheckResult(
         motion=str(product),
         verdict=verdict,
@@ -182,6 +197,7 @@ def check_model(model: numeric.Model, product: Product, seed: int = 0, direction
         scales=scales,
         residual_claim_in_motion=tuple(r_in),
         residual_motion_in_claim=tuple(r_out),
+        conditioning=cond,
     )
 
 

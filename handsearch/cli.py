@@ -38,6 +38,7 @@ def _fmt_verdict(v: str) -> str:
         "first-order": "first-order: only the tangent spaces agree (checked numerically)",
         "no": "no: the numeric check rejects it",
         "numeric": "numeric description (no exact product of subgroups found)",
+        "inconclusive": "inconclusive: the hand is too close to a singular pose at the reference to decide",
     }.get(v, v)
 
 

@@ -92,8 +92,13 @@ def describe_twist(xi, points: dict) -> Description:
     else:
         anchor = tuple(float(x) for x in p)
         plabel = None
-    if len(order) >= 2:
-        a, b = order[0], order[1]
+    pair = next(
+        ((a, b) for i, a in enumerate(order) for b in order[i + 1 :]
+         if not geom.same_point(geom.vec(points[a]), geom.vec(points[b]), L)),
+        None,
+    )
+    if pair is not None:
+        a, b = pair
         dlabel = a.lower() + b.lower()
         where = f"the line through {a} and {b}"
         exact_u = geom.sub(geom.vec(points[b]), geom.vec(points[a]))

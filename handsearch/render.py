@@ -22,6 +22,7 @@ _VERDICT = {
     "first-order": "first-order only (checked numerically)",
     "no": "REJECTED by the numeric check",
     "numeric": "numeric description",
+    "inconclusive": "inconclusive (too close to a singular pose to decide)",
 }
 
 

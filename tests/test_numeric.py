@@ -93,3 +93,26 @@ fingers:
         _, r = numeric.closure_matrix(model, cfg)
         assert np.abs(r).max() < 1e-9
         assert np.abs(cfg.theta).max() > 1e-3  # moved away from the reference
+
+
+def test_near_singular_hand_is_inconclusive_not_rejected():
+    """A limb within σmin/σmax ≈ 3e-4 of a singular pose: {D} is its motion set (rank 6),
+    but samples small enough to show it are below the solver's resolution."""
+    from handsearch.check import check, conditioning
+    from handsearch.subgroups import D, Product
+
+    hand = loads(
+        """
+fingers:
+  - joints:
+      - {name: S1, type: S, point: [41, 35, -11]}
+      - {name: U1, type: U, axes: [[-0.44211045443671915, 0.01913267007929376, 0.8967565372013715], [-0.6259820323796544, 0.7798374799519687, 0]], point: [44, 42, -29.5]}
+      - {name: H1, type: H, axis: y, point: [15, -21, 26.5], pitch: -5}
+    contact: {name: C1, type: rigid, point: [-49.5, 34, 23.5]}
+""",
+        "near.yaml",
+    )
+    assert numeric.figures(hand).object_dof == 6
+    r = check(hand, Product((D(),)))
+    assert conditioning(numeric.build(hand)) < 1e-3
+    assert r.verdict == "inconclusive" and r.includes == "finite"
