@@ -256,7 +256,7 @@ def _left_right(factors) -> tuple[Subgroup, Subgroup]:
 
 
 # ----------------------------------------------------------------------- serial rules
-def _rewrite_once(fs: list[Subgroup]) -> tuple[list[Subgroup], str] | None:
+def _rewrite_once(fs: list[Subgroup], scale: float = 1.0) -> tuple[list[Subgroup], str] | None:
     # drop identities
     for i, f in enumerate(fs):
         if f.kind is Kind.I:
@@ -269,18 +269,20 @@ def _rewrite_once(fs: list[Subgroup]) -> tuple[list[Subgroup], str] | None:
         if algebra.includes(b, a):
             return fs[: i + 1] + fs[i + 2 :], f"{b} ⊆ {a}, so {a}·{b} = {a}"
     # triple closure (before pairs, so three parallel revolutes give G)
+    # a closure counts only where the block's tangent at the reference spans the whole
+    # group: then the product is a neighbourhood of the identity in it (not only generically)
     for i in range(len(fs) - 2):
         res, rule = algebra.product3_with_rule(fs[i], fs[i + 1], fs[i + 2])
-        if res is not None:
+        if res is not None and _rank_at_identity(fs[i : i + 3], scale) == res.dim:
             return fs[:i] + [res] + fs[i + 3 :], rule
     for i in range(len(fs) - 1):
         res, rule = algebra.product_with_rule(fs[i], fs[i + 1])
-        if res is not None:
+        if res is not None and _rank_at_identity(fs[i : i + 2], scale) == res.dim:
             return fs[:i] + [res] + fs[i + 2 :], rule
     return None
 
 
-def _insertions(fs: list[Subgroup]):
+def _insertions(fs: list[Subgroup], scale: float = 1.0):
     """Candidate insertions ``{Z} = {W}·{Z}`` (W ⊂ Z) before a multi-DOF factor Z."""
     for k in range(1, len(fs)):
         z = fs[k]
@@ -308,7 +310,12 @@ def _insertions(fs: list[Subgroup]):
                 block = fs[start:k] + [w]
                 res = algebra.product3(*block) if len(block) == 3 else algebra.product(*block)
                 # only a closure that merges the preceding factors into a larger group counts
-                if res is not None and res.dim > max(f.dim for f in fs[start:k]) and not algebra.includes(w, fs[k - 1]):
+                if (
+                    res is not None
+                    and res.dim > max(f.dim for f in fs[start:k])
+                    and not algebra.includes(w, fs[k - 1])
+                    and _rank_at_identity(block, scale) == res.dim
+                ):
                     yield k, w, z, start, res
 
 
@@ -317,12 +324,12 @@ def serial_reduce(factors: list[Subgroup], scale: float) -> tuple[list[Subgroup]
     fs = list(factors)
     chain = [(_text(fs), "product of the pairs' subgroups, palm to object")]
     for _ in range(50):
-        step = _rewrite_once(fs)
+        step = _rewrite_once(fs, scale)
         if step is not None:
             fs, rule = step
             chain.append((_text(fs), rule))
             continue
-        ins = next(iter(_insertions(fs)), None)
+        ins = next(iter(_insertions(fs, scale)), None)
         if ins is None:
             break
         k, w, z, start, res = ins

@@ -148,3 +148,16 @@ def test_random_hands_symbolic_never_contradicted(hand):
     bad = [(s.label, s.result) for s in red.steps if s.verdict == "no"]
     assert not bad, bad
     assert np.isfinite(ref.object_dof)
+
+
+@pytest.mark.slow
+@settings(max_examples=30, deadline=None, suppress_health_check=list(HealthCheck))
+@given(hands(max_fingers=3, max_joints=3, joint_types="RPUHCS", contact_types=("point", "rigid", "sliding", "soft")))
+def test_analyze_any_hand_never_fails_nor_prints_a_rejected_step(hand):
+    """Every joint and contact type: analyze runs, and no printed composition is one the
+    numeric check rejects ('no'); the motion it prints parses back (exactly when exact)."""
+    res = analyze(hand)
+    assert res.motion_verdict != "no"
+    assert all(s.verdict != "no" for s in res.derivation), [(s.label, s.result) for s in res.derivation if s.verdict == "no"]
+    if res.motion_verdict in ("finite", "first-order"):
+        parse(res.motion, hand)
