@@ -240,13 +240,10 @@ def constraint_graph(hand: HandSpec) -> nx.MultiGraph:
 
 
 def _rank_at_identity(factors, scale: float) -> int:
+    """Dimension of the span of the factors' twists at the reference (scaled units)."""
     if not factors:
         return 0
-    tw = np.vstack([f.basis() for f in factors])
-    tw = tw.copy()
-    rot = np.linalg.norm(tw[:, :3], axis=1) > 1e-12
-    tw[rot, 3:] /= scale
-    return numeric._row_basis(tw).shape[0]
+    return numeric._row_basis(np.vstack([_scaled_basis(f, scale) for f in factors])).shape[0]
 
 
 def _left_right(factors) -> tuple[Subgroup, Subgroup]:
@@ -396,13 +393,8 @@ def _in_span(tw: np.ndarray, basis: np.ndarray, tol: float = 1e-7) -> bool:
 
 
 def _scaled_basis(f: Subgroup, scale: float) -> np.ndarray:
-    b = f.basis().copy()
-    rot = np.linalg.norm(b[:, :3], axis=1) > 1e-12
-    b[rot, 3:] /= scale
-    tr = ~rot
-    if tr.any():
-        b[tr, 3:] /= np.linalg.norm(b[tr, 3:], axis=1, keepdims=True)
-    return b
+    """The subgroup's twists in the numeric engine's scaled units."""
+    return np.array([numeric._scaled(x, scale) for x in f.basis()]).reshape(-1, 6)
 
 
 @dataclass(frozen=True, slots=True)
