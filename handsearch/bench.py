@@ -14,6 +14,8 @@ Examples
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
 import sys
 import time
 
@@ -60,18 +62,36 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
+_ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
 def run(args) -> int:
+    if any(os.environ.get(v) != "1" for v in _ONE_THREAD):
+        # "per core" must mean one core: BLAS threads are fixed at import, so measure in a
+        # child process whose BLAS runs single-threaded
+        env = {**os.environ, **{v: "1" for v in _ONE_THREAD}}
+        cmd = [sys.executable, "-m", "handsearch.bench", args.space, "--layouts", str(args.layouts),
+               "--repeat", str(args.repeat)]
+        return subprocess.run(cmd, env=env, check=False).returncode
+    load_space(args.space)  # bad input: one line and exit 2, before any work
     r = bench(args.space, args.layouts, args.repeat)
-    print(f"{r['space']}: {r['layouts']} layouts per batch, one core")
+    print(f"{r['space']}: {r['layouts']} layouts per batch, one core (BLAS single-threaded)")
     print(f"  screen with generic-configuration walk  {r['rate_generic']:10.0f} layouts/s")
     print(f"  screen at the reference pose only       {r['rate_reference']:10.0f} layouts/s")
     return 0
 
 
 def main(argv=None) -> int:
+    from .errors import HandsearchError
+
     p = argparse.ArgumentParser(prog="handsearch bench")
     _arguments(p)
-    return run(p.parse_args(argv))
+    args = p.parse_args(argv)
+    try:
+        return run(args)
+    except HandsearchError as exc:
+        print(f"handsearch: error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

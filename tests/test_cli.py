@@ -85,3 +85,16 @@ def test_module_entry_point():
         capture_output=True, text=True, check=True,
     )
     assert json.loads(out.stdout)["object_dof"] == 4
+
+
+def test_bench_bad_space_file(capfd):
+    assert main(["bench", "no/such/space.yaml"]) == 2
+    assert "no/such/space.yaml: file not found" in capfd.readouterr().err
+
+
+def test_enumerate_bad_space_file(tmp_path, capsys):
+    p = tmp_path / "space.yaml"
+    p.write_text("name: s\nfingers: 2\npalm: {bases: {pattern: opposed, radius: 30}}\nfinger: {topologies: [RQ], axes: [y], length: 40, contact: {radius: 15, height: 60}}\n")
+    assert main(["enumerate", str(p), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "finger.topologies[0]" in err and str(p) in err
