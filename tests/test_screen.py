@@ -62,3 +62,41 @@ def test_dexterity_range_and_rank():
     assert ((r.dexterity >= 0) & (r.dexterity <= 1)).all()
     M = np.random.default_rng(1).standard_normal((10, 6, 4))
     assert (screen.batch_rank(M) == 4).all()
+
+
+def test_budget_actuation_matches_actuator_sets():
+    """With an actuator budget the screen picks, per layout, the smallest subset with the
+    fewest uncontrollable DOF: the same optimum ``analysis.actuator_sets`` finds by
+    locking every subset in the numeric engine."""
+    import numpy as np
+
+    from handsearch import generate
+    from handsearch.analysis import actuator_sets
+    from handsearch.screen import screen
+    from handsearch.space import loads
+
+    sp = loads(
+        """
+name: budget
+fingers: 2
+palm: {bases: {pattern: opposed, radius: 30}}
+finger: {topologies: [RR, UR], axes: [tangential, normal], length: 40, contact: {type: point, radius: 15, height: 60}}
+actuation: {policy: budget, max: 3}
+""",
+        "budget.yaml",
+    )
+    cat = generate.catalog(sp)
+    L = np.array(list(generate.iter_layouts(cat))[:12])
+    res = screen(cat, L, seed=0)
+    for b in range(len(L)):
+        chosen = res.actuated_names(cat, L, b)
+        hand = generate.build_hand(cat, L[b], actuated=chosen)
+        best = None
+        for k in range(0, min(3, len(hand.actuable)) + 1):
+            rep = actuator_sets(hand, k)
+            dofs = [0] * len(rep.rigid) + [d["uncontrollable_dof"] for d in rep.not_rigid]
+            if best is None or min(dofs) < best[0]:
+                best = (min(dofs), k)
+        assert len(chosen) <= 3
+        assert int(res.uncontrollable_dof[b]) == best[0], (chosen, best)
+        assert len(chosen) == best[1], (chosen, best)
