@@ -48,7 +48,7 @@ import numpy as np
 from . import algebra, geom, numeric
 from . import subgroups as sg
 from .check import check
-from .spec import ContactType, Finger, HandSpec, JointType
+from .spec import Contact, ContactType, Finger, HandSpec, JointType
 from .subgroups import Kind, Product, Subgroup
 
 __all__ = ["Step", "Reduction", "reduce_hand", "constraint_graph", "finger_factors"]
@@ -196,15 +196,33 @@ def _edge_labels(finger: Finger) -> list[tuple[str, str]]:
     """(pair name, subgroup text) per edge of a finger, palm to object (U as {S2})."""
     out = []
     for j in finger.joints:
-        fs = finger_factors(Finger(finger.name, (j,), finger.contact))[:-1] if finger.contact.type is not ContactType.RIGID else finger_factors(Finger(finger.name, (j,), finger.contact))
-        if j.type is JointType.U:
-            out.append((j.name, f"{{S2({j.name})}} = {_text(fs)}"))
-        else:
-            out.append((j.name, _text(fs)))
+        fs = _joint_factors(finger, j)
+        out.append((j.name, f"{{S2({j.name})}} = {_text(fs)}" if j.type is JointType.U else _text(fs)))
     c = finger.contact
-    cf = finger_factors(Finger(finger.name, (), c))
-    out.append((c.name, _text(cf)))
+    out.append((c.name, _text(finger_factors(Finger(finger.name, (), c)))))
     return out
+
+
+def _joint_factors(finger: Finger, joint, locked=()) -> list[Subgroup]:
+    """The subgroups of one joint of a finger (its contact left out)."""
+    rigid = Contact(finger.contact.name, ContactType.RIGID, finger.contact.point)
+    return finger_factors(Finger(finger.name, (joint,), rigid), locked)
+
+
+def _with_s2(finger: Finger, locked=()) -> str | None:
+    """The finger's product with each free universal joint written ``{S2(NAME)}`` (or None)."""
+    parts, any_u = [], False
+    for j in finger.joints:
+        fs = _joint_factors(finger, j, locked)
+        if j.type is JointType.U and len(fs) == 2:
+            parts.append(f"{{S2({j.name})}}")
+            any_u = True
+        else:
+            parts += [str(x) for x in fs]
+    if not any_u:
+        return None
+    parts += [str(x) for x in finger_factors(Finger(finger.name, (), finger.contact))]
+    return "·".join(parts)
 
 
 def constraint_graph(hand: HandSpec) -> nx.MultiGraph:
@@ -553,6 +571,10 @@ def _reduce(ctx: _Ctx, prefix: str) -> tuple[_Set, list[Step], str]:
     locked = bool(ctx.locked)
     for i, f in enumerate(hand.fingers, 1):
         fs, chain = serial_reduce(finger_factors(f, ctx.locked), ctx.scale)
+        s2 = _with_s2(f, ctx.locked)
+        if s2 is not None:  # the paper writes a universal joint as {S2(A1)} first
+            chain = [(s2, "product of the pairs' subgroups, palm to object"),
+                     (chain[0][0], "{S2(N)} = {R(N, a)}·{R(N, b)}: a universal joint is two rotations about axes meeting at N")] + chain[1:]
         dim = _rank_at_identity(fs, ctx.scale)
         left, right = _left_right(fs)
         text = _text(fs)
