@@ -96,6 +96,31 @@ def _pick(fig: numeric.NumericFigures, attr: str) -> tuple[np.ndarray, bool]:
     return getattr(fig.generic, attr), False
 
 
+def _generic_pose(hand: HandSpec, fig, seed: int, conditioning, target: float = 0.05, steps: int = 30) -> HandSpec:
+    """The hand re-posed at a well-conditioned generic configuration with the generic figures.
+
+    Walks on from the sampled configurations and keeps the best-conditioned pose whose
+    figures are the generic ones (stops once ``σ_min/σ_max ≥ target``); ``hand`` itself if
+    none is found.
+    """
+    model = numeric.build(hand)
+    rng = np.random.default_rng([seed, 7])
+    best, best_c = hand, -1.0
+    starts = [c for i, c in enumerate(fig.configs) if fig.samples[i].key() == fig.generic.key()]
+    for start in starts[:2]:
+        cfg = start
+        for _ in range(steps):
+            if numeric.figures_at(model, cfg).key() == fig.generic.key():
+                moved = numeric.repose(hand, cfg)
+                c = conditioning(numeric.build(moved))
+                if c > best_c:
+                    best, best_c = moved, c
+                if c >= target:
+                    return best
+            cfg = numeric.walk(model, cfg, rng, 1)
+    return best
+
+
 def analyze(hand: HandSpec, seed: int = 0, samples: int = 5, symbolic: bool = True) -> AnalysisResult:
     """Analyse ``hand``; figures are generic, the reference pose's are reported beside them."""
     fig = numeric.figures(hand, samples=samples, seed=seed)
@@ -136,7 +161,18 @@ def analyze(hand: HandSpec, seed: int = 0, samples: int = 5, symbolic: bool = Tr
         except ImportError:  # the reduction engine is optional
             _reduce = None
         if _reduce is not None:
-            red = _reduce.reduce_hand(hand, figures=fig, seed=seed)
+            red_hand = hand
+            if fig.reference_singular:
+                # derive at a generic configuration: the hand re-posed there (names kept)
+                from .check import conditioning
+
+                red_hand = _generic_pose(hand, fig, seed, conditioning)
+                if red_hand is not hand:
+                    notes.append(
+                        "the composition and derivation are taken at a generic configuration near the "
+                        "singular reference pose: every joint, contact and O moved with the fingers"
+                    )
+            red = _reduce.reduce_hand(red_hand, seed=seed)
             motion_text, m_verdict, derivation = red.motion, red.verdict, tuple(red.steps)
             motion_prose = red.description or motion_prose
             graph = red.graph

@@ -50,6 +50,7 @@ __all__ = [
     "project",
     "reference_config",
     "sample_configs",
+    "walk",
     "solve_limb",
     "to_palm_twists",
     "to_scaled_displacement",
@@ -273,29 +274,31 @@ def figures_at(model: Model, cfg: Config, locked=None) -> Figures:
     )
 
 
+def walk(model: Model, start: Config, rng: np.random.Generator, steps: int = 3, step: float = 0.12) -> Config:
+    """A random walk on 𝒞: ``steps`` tangent steps of size ``step``, each projected back."""
+    cfg = start
+    for _ in range(steps):
+        A, _ = closure_matrix(model, cfg)
+        K = _kernel(A)
+        if K.shape[1] == 0:
+            break
+        d = K @ rng.standard_normal(K.shape[1])
+        d *= step / max(np.linalg.norm(d), 1e-300)
+        for _shrink in range(6):
+            try:
+                cfg = project(model, _step(model, cfg, d))
+                break
+            except NumericError:
+                d = d / 2
+    return cfg
+
+
 def sample_configs(
-    model: Model, samples: int = 5, seed: int = 0, step: float = 0.12, walk: int = 3
+    model: Model, samples: int = 5, seed: int = 0, step: float = 0.12, walk_steps: int = 3
 ) -> tuple[Config, ...]:
     """Generic configurations on 𝒞 near the reference (seeded random tangent walks)."""
     rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(samples):
-        cfg = reference_config(model)
-        for _ in range(walk):
-            A, _ = closure_matrix(model, cfg)
-            K = _kernel(A)
-            if K.shape[1] == 0:
-                break
-            d = K @ rng.standard_normal(K.shape[1])
-            d *= step / max(np.linalg.norm(d), 1e-300)
-            for _shrink in range(6):
-                try:
-                    cfg = project(model, _step(model, cfg, d))
-                    break
-                except NumericError:
-                    d = d / 2
-        out.append(cfg)
-    return tuple(out)
+    return tuple(walk(model, reference_config(model), rng, walk_steps, step) for _ in range(samples))
 
 
 def figures(hand: HandSpec, samples: int = 5, seed: int = 0, locked=None) -> NumericFigures:
@@ -370,3 +373,82 @@ def contains(hand: HandSpec, g, tol: float = 1e-8) -> tuple[bool, float]:
     model = build(hand)
     res = member_residual(model, to_scaled_displacement(model, g))
     return res < tol, res
+
+
+# --------------------------------------------------------------------------- reposing
+def repose(hand: HandSpec, cfg: Config) -> HandSpec:
+    """The hand with its reference pose moved to configuration ``cfg`` of :func:`build`.
+
+    Every joint's point and axes, every contact point and normal and the object point O
+    are carried along by the fingers' motion, names unchanged (geometry becomes float).
+    Used to derive compositions at a generic configuration when the reference is singular.
+
+    Examples
+    --------
+    >>> from handsearch.load import load_hand
+    >>> hand = load_hand("search_spaces/hands/2F-2RR.yaml")
+    >>> model = build(hand)
+    >>> cfg = sample_configs(model, 1, seed=1)[0]
+    >>> moved = repose(hand, cfg)
+    >>> figures(moved).object_dof, moved.fingers[0].contact.name
+    (4, 'C1')
+    """
+    import dataclasses
+
+    from .spec import Contact, ContactType, Finger
+
+    model = build(hand)
+    L = model.scale
+
+    def palm(g):  # scaled displacement -> palm units
+        out = np.array(g, dtype=float)
+        out[:3, 3] *= L
+        return out
+
+    def fvec(v):
+        return tuple(float(x) for x in v)
+
+    fingers = []
+    for i, f in enumerate(hand.fingers):
+        theta = cfg.theta[model.offsets[i] : model.offsets[i + 1]]
+        tw = model.limbs[i]
+        k = 0
+        g = np.eye(4)
+        joints = []
+        for j in f.joints:
+            n = j.type.dof
+            gp = palm(g)
+            R = gp[:3, :3]
+            pt = None if j.point is None else fvec(screws.act(gp, [float(x) for x in j.point]))
+            if j.type.value == "U":
+                g_mid = palm(g @ screws.exp6(tw[k] * theta[k]))
+                axes = (fvec(R @ [float(x) for x in j.axes[0]]), fvec(g_mid[:3, :3] @ [float(x) for x in j.axes[1]]))
+            else:
+                axes = tuple(fvec(R @ [float(x) for x in a]) for a in j.axes)
+            joints.append(dataclasses.replace(j, axes=axes, point=pt, pitch=float(j.pitch)))
+            for _ in range(n):
+                g = g @ screws.exp6(tw[k] * theta[k])
+                k += 1
+        gp = palm(g)
+        c = f.contact
+        cpoint = [float(x) for x in c.point]
+        normal = None if c.normal is None else fvec(gp[:3, :3] @ [float(x) for x in c.normal])
+        if c.type is ContactType.SLIDING:  # the contact point has slid in the tangent plane
+            gs = g @ screws.exp6(tw[k] * theta[k]) @ screws.exp6(tw[k + 1] * theta[k + 1])
+            cpoint = screws.act(palm(gs), cpoint)
+        else:
+            cpoint = screws.act(gp, cpoint)
+        if c.type is ContactType.SOFT:  # the second tangent axis turned with the first rotation
+            from .spec import _tangent_basis
+
+            t1, t2 = _tangent_basis(c.normal)
+            g1 = palm(g @ screws.exp6(tw[k] * theta[k]))
+            normal = fvec(np.cross(gp[:3, :3] @ t1, g1[:3, :3] @ t2))
+        contact = Contact(c.name, c.type, fvec(cpoint), normal)
+        fingers.append(Finger(f.name, tuple(joints), contact))
+    gobj = palm(cfg.g)
+    ref = fvec(screws.act(gobj, [float(x) for x in hand.reference]))
+    return dataclasses.replace(hand, fingers=tuple(fingers), reference=ref, name=hand.name)
+
+
+__all__ += ["repose"]

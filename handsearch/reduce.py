@@ -605,7 +605,8 @@ def reduce_hand(hand: HandSpec, figures=None, seed: int = 0) -> Reduction:
     final, steps, verdict = _reduce(ctx, "")
     notes: list[str] = []
     if figures is not None and figures.reference_singular:
-        notes.append("the reduction uses the reference pose, which is singular: its verdicts are taken there")
+        notes.append("the reduction uses the reference pose, which is singular: its verdicts are taken there "
+                     "(analysis.analyze derives at a generic configuration instead)")
     lctx = _Ctx(hand, scale, tuple(hand.actuated), seed, vocab)
     if hand.actuated:
         lfinal, lsteps, lverdict = _reduce(lctx, "L")

@@ -66,7 +66,7 @@ class ContactType(enum.Enum):
 
     POINT = "point"  #: point contact with friction: spherical pair, 3 rotations
     RIGID = "rigid"  #: welded: no relative motion
-    SLIDING = "sliding"  #: frictionless point: 3 rotations + 2 tangent translations
+    SLIDING = "sliding"  #: frictionless point: 2 tangent translations, then 3 rotations
     SOFT = "soft"  #: soft finger: 2 rotations about tangent axes, no spin about the normal
 
     @property
@@ -157,8 +157,10 @@ class Contact:
         t1, t2 = _tangent_basis(n)
         if t is ContactType.SOFT:
             return np.stack([screws.rotation_twist(t1, p), screws.rotation_twist(t2, p)])
+        # translations first: the contact point slides in the fingertip's tangent plane, then
+        # the object turns about it -- the set {T2(n)}·{S(C)} = {g : g(C) ∈ C + plane}
         rot = [screws.rotation_twist(e, p) for e in np.eye(3)]
-        return np.stack(rot + [screws.translation_twist(t1), screws.translation_twist(t2)])
+        return np.stack([screws.translation_twist(t1), screws.translation_twist(t2)] + rot)
 
 
 @dataclass(frozen=True, slots=True)

@@ -2,10 +2,13 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
 
 from handsearch import numeric, screws
 from handsearch.analysis import analyze
 from handsearch.load import loads
+
+from .strategies import hands
 
 
 def one_finger(joints: str, contact: str) -> str:
@@ -116,3 +119,21 @@ fingers:
     r = check(hand, Product((D(),)))
     assert conditioning(numeric.build(hand)) < 1e-3
     assert r.verdict == "inconclusive" and r.includes == "finite"
+
+
+@settings(max_examples=40, deadline=None)
+@given(hands(max_fingers=3, max_joints=3, joint_types="RPUHCS", contact_types=("point", "rigid", "sliding", "soft")))
+def test_reposed_hand_at_its_reference_is_the_hand_at_that_configuration(hand):
+    """repose() carries every point and axis along: the reposed hand's reference figures and
+    object twist space are those of the original hand at the configuration."""
+    model = numeric.build(hand)
+    cfg = numeric.sample_configs(model, 1, seed=3)[0]
+    at = numeric.figures_at(model, cfg)
+    moved = numeric.build(numeric.repose(hand, cfg))
+    ref = numeric.figures_at(moved, numeric.reference_config(moved))
+    assert ref.key() == at.key()
+    if not len(at.object_twists):
+        return
+    a = at.object_twists / np.maximum(1.0, np.abs(at.object_twists).max())
+    b = ref.object_twists / np.maximum(1.0, np.abs(ref.object_twists).max())
+    assert np.linalg.matrix_rank(np.vstack([a, b]), tol=1e-6) == len(a)  # same span

@@ -185,3 +185,14 @@ def test_locking_every_subset_is_consistent_with_full_lock():
             d = numeric.figures_at(model, cfg, locked=sub).uncontrollable_dof
             assert all(d <= prev[s] for s in itertools.combinations(sub, k - 1))
             prev[sub] = d
+
+
+def test_singular_reference_composition_is_derived_at_a_generic_configuration():
+    text = (HANDS / "2F-2RR.yaml").read_text().replace("[-15, 0, 60]", "[-30, 0, 60]").replace("[15, 0, 60]", "[30, 0, 60]")
+    from handsearch.load import loads
+
+    r = analyze(loads(text, "straight.yaml"))
+    assert r.reference_singular
+    assert (r.motion, r.motion_verdict) == ("{G(y)}·{R(C1, c1c2)}", "finite")
+    assert r.uncontrollable_motion == "{R(C1, c1c2)}"
+    assert any("generic configuration" in n for n in r.notes)
