@@ -82,16 +82,11 @@ def run(args) -> int:
 
 
 def main(argv=None) -> int:
-    from .errors import HandsearchError
+    from .errors import run_guarded
 
     p = argparse.ArgumentParser(prog="handsearch bench")
     _arguments(p)
-    args = p.parse_args(argv)
-    try:
-        return run(args)
-    except HandsearchError as exc:
-        print(f"handsearch: error: {exc}", file=sys.stderr)
-        return 2
+    return run_guarded(run, p.parse_args(argv))
 
 
 if __name__ == "__main__":  # pragma: no cover

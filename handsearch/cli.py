@@ -20,7 +20,7 @@ import json
 import sys
 
 from . import __version__
-from .errors import HandsearchError
+from .errors import HandsearchError, run_guarded
 
 __all__ = ["build_parser", "main"]
 
@@ -195,10 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
-    except HandsearchError as exc:
-        print(f"handsearch: error: {exc}", file=sys.stderr)
-        return 2
+        return run_guarded(args.func, args)
     except BrokenPipeError:  # output piped into `head` and the like
         import os
 

@@ -390,17 +390,13 @@ def run(args) -> int:
 
 def main(argv=None) -> int:
     """Stand-alone entry: ``python -m handsearch.enumerate_cmd SPACE [...]``."""
-    from .errors import HandsearchError
+    from .errors import run_guarded
 
     p = argparse.ArgumentParser(prog="handsearch enumerate")
     _arguments(p)
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(message)s")
-    try:
-        return run(args)
-    except HandsearchError as exc:
-        print(f"handsearch: {exc}", file=sys.stderr)
-        return 2
+    return run_guarded(run, args)
 
 
 if __name__ == "__main__":  # pragma: no cover
