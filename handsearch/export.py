@@ -52,10 +52,14 @@ def write_tables(df: pd.DataFrame, out: Path) -> None:
     os.replace(tmp, out / "ranked.parquet")
 
 
-def _md_cell(v) -> str:
+def _cell(v) -> str:
     if isinstance(v, (bool, np.bool_)):
         return "yes" if v else "no"
-    return str(v).replace("|", "\\|")
+    return str(v)
+
+
+def _md_cell(v) -> str:
+    return _cell(v).replace("|", "\\|")
 
 
 def write_markdown(df: pd.DataFrame, out: Path, title: str, counts: dict, rows: int = MD_ROWS) -> None:
@@ -151,17 +155,27 @@ def draw_hand(hand: HandSpec, path: Path, title: str = "") -> None:
 
 
 def _derivation_html(steps: list) -> str:
+    """The derivation as the CLI prints it: each step's chain of equal forms and rules."""
     if not steps:
         return "<p><em>No derivation (numeric description only).</em></p>"
     items = []
     for s in steps:
-        if isinstance(s, dict):
-            txt = f"{s.get('label', '')}: {s.get('result', '')} — {s.get('rule', '')}"
-            if s.get("verdict"):
-                txt += f" [{s['verdict']}]"
-        else:
-            txt = str(s)
-        items.append(f"<li>{html.escape(txt)}</li>")
+        if not isinstance(s, dict):
+            items.append(f"<li>{html.escape(str(s))}</li>")
+            continue
+        lines = []
+        for k, c in enumerate(s.get("chain", [])):
+            lead = f"{s.get('label', '')} = " if k == 0 else "   = "
+            lines.append(html.escape(lead + c["expression"]))
+            if k:
+                lines.append("<span class='rule'>" + html.escape(f"     [{c['rule']}]") + "</span>")
+        what = f"{s.get('operation', '')} reduction, fingers {', '.join(s.get('fingers', []))}"
+        if s.get("locked"):
+            what += ", actuated joints locked"
+        items.append(
+            f"<li><b>{html.escape(s.get('label', ''))}</b> ({html.escape(what)})<pre>" + "\n".join(lines)
+            + f"</pre>dimension {s.get('dim')}; verdict <b>{html.escape(str(s.get('verdict', '')))}</b></li>"
+        )
     return "<ol class='deriv'>" + "".join(items) + "</ol>"
 
 
@@ -171,7 +185,7 @@ def write_report(df: pd.DataFrame, out: Path, title: str, counts: dict, details:
     head = "".join(f"<th>{html.escape(c)}</th>" for c in cols)
     body = []
     for _, r in df.head(MD_ROWS).iterrows():
-        body.append("<tr>" + "".join(f"<td>{html.escape(_md_cell(r[c]))}</td>" for c in cols) + "</tr>")
+        body.append("<tr>" + "".join(f"<td>{html.escape(_cell(r[c]))}</td>" for c in cols) + "</tr>")
     sections = []
     for d in details:
         a = d.get("analysis", {})
@@ -200,11 +214,13 @@ def write_report(df: pd.DataFrame, out: Path, title: str, counts: dict, details:
     )
     doc = f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{html.escape(title)}</title>
-<style>body{{font-family:sans-serif;max-width:1100px;margin:auto}} table{{border-collapse:collapse;font-size:12px}}
-td,th{{border:1px solid #ccc;padding:2px 5px}} section{{border-top:1px solid #999;margin-top:1em}}
-code{{font-size:12px}} .deriv{{font-size:12px}}</style></head><body>
+<style>body{{font-family:sans-serif;max-width:1500px;margin:auto;padding:0 1em}}
+table{{border-collapse:collapse;font-size:12px}} .wide{{overflow-x:auto}}
+td,th{{border:1px solid #ccc;padding:2px 5px;white-space:nowrap}} section{{border-top:1px solid #999;margin-top:1em}}
+code{{font-size:12px}} .deriv{{font-size:12px}} pre{{background:#f6f6f6;padding:4px;overflow-x:auto}}
+.rule{{color:#666}}</style></head><body>
 <h1>{html.escape(title)}</h1><p>{summary}</p>
-<table><tr>{head}</tr>{''.join(body)}</table>
+<div class="wide"><table><tr>{head}</tr>{''.join(body)}</table></div>
 {''.join(sections)}
 </body></html>
 """
