@@ -83,6 +83,8 @@ def _derivation_text(res, fmt: str) -> str:
 def cmd_analyze(args) -> int:
     from .analysis import analyze
 
+    if args.samples < 1:
+        raise HandsearchError(f"--samples must be at least 1, got {args.samples}")
     hand = _hand(args.hand)
     res = analyze(hand, seed=args.seed, samples=args.samples)
     if args.graph:
