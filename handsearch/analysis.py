@@ -138,6 +138,12 @@ def analyze(hand: HandSpec, seed: int = 0, samples: int = 5, symbolic: bool = Tr
             f"{fig.moved.count(False)} of {len(fig.moved)} sampled configurations could not leave the reference "
             "pose (Newton failed): the generic figures rest on the others"
         )
+    if fig.regular and not any(fig.regular) and fig.config_dof > 0:
+        notes.append(
+            "every sampled configuration is a singular point of the closure manifold (a shaky or "
+            "branched structure: some tangent directions do not extend to finite motion); the DOF "
+            "given are upper bounds"
+        )
     if not fig.samples_agree:
         notes.append("sampled configurations disagree; the figures given are the most frequent ones")
     cgk = hand.cgk_mobility()

@@ -49,6 +49,7 @@ __all__ = [
     "member_residual",
     "project",
     "reference_config",
+    "regular",
     "sample_configs",
     "walk",
     "solve_limb",
@@ -114,6 +115,7 @@ class NumericFigures:
     samples: tuple[Figures, ...] = field(repr=False)
     configs: tuple[Config, ...] = field(repr=False, compare=False)
     moved: tuple[bool, ...] = field(default=(), repr=False, compare=False)  #: samples that left the reference
+    regular: tuple[bool, ...] = field(default=(), repr=False, compare=False)  #: samples at regular points of 𝒞
 
     object_dof = property(lambda s: s.generic.object_dof)
     config_dof = property(lambda s: s.generic.config_dof)
@@ -293,12 +295,48 @@ def walk(model: Model, start: Config, rng: np.random.Generator, steps: int = 3, 
     return cfg
 
 
+def regular(model: Model, cfg: Config, t: float = 1e-4) -> bool:
+    """Is ``cfg`` a regular point of 𝒞: is every direction of ``ker A`` realised?
+
+    At a singular point (where branches of 𝒞 meet, or 𝒞 is thinner than its tangent
+    space) some kernel directions do not extend to finite motion, and Newton's projection
+    of a small step ``t·k`` along them moves by ``O(t)`` instead of ``O(t²)``.  Newton is
+    drawn to such points, so a sample there would report a kernel larger than the
+    manifold's dimension.
+    """
+    A, _ = closure_matrix(model, cfg)
+    K = _kernel(A)
+    for j in range(K.shape[1]):
+        for sign in (1.0, -1.0):
+            try:
+                moved = project(model, _step(model, cfg, sign * t * K[:, j]))
+            except NumericError:
+                return False
+            dtheta = moved.theta - cfg.theta - sign * t * K[: model.n, j]
+            if np.linalg.norm(dtheta) > 1e-2 * t:
+                return False
+    return True
+
+
 def sample_configs(
-    model: Model, samples: int = 5, seed: int = 0, step: float = 0.12, walk_steps: int = 3
+    model: Model, samples: int = 5, seed: int = 0, step: float = 0.12, walk_steps: int = 3,
+    max_extra: int = 12,
 ) -> tuple[Config, ...]:
-    """Generic configurations on 𝒞 near the reference (seeded random tangent walks)."""
+    """Generic configurations on 𝒞 near the reference (seeded random tangent walks).
+
+    A walk that ends at a singular point of 𝒞 (see :func:`regular`) walks on, up to
+    ``max_extra`` further steps, until it reaches a regular point.
+    """
     rng = np.random.default_rng(seed)
-    return tuple(walk(model, reference_config(model), rng, walk_steps, step) for _ in range(samples))
+    out = []
+    for _ in range(samples):
+        cfg = walk(model, reference_config(model), rng, walk_steps, step)
+        for _extra in range(max_extra):
+            if regular(model, cfg):
+                break
+            cfg = walk(model, cfg, rng, 1, step)
+        out.append(cfg)
+    return tuple(out)
 
 
 def figures(hand: HandSpec, samples: int = 5, seed: int = 0, locked=None) -> NumericFigures:
@@ -308,12 +346,15 @@ def figures(hand: HandSpec, samples: int = 5, seed: int = 0, locked=None) -> Num
     per = tuple(figures_at(model, c, locked) for c in configs)
     ref = figures_at(model, reference_config(model), locked)
     moved = tuple(bool(np.abs(c.theta).max(initial=0.0) > 1e-6) for c in configs)
-    # a sample whose walk could not leave the reference says nothing generic
-    pool = [f for f, m in zip(per, moved) if m] or list(per)
+    reg = tuple(regular(model, c) for c in configs)
+    # a sample whose walk could not leave the reference, or that sits on a singular locus
+    # of 𝒞 (its kernel is larger than the manifold), says nothing generic
+    pool = ([f for f, m, r in zip(per, moved, reg) if m and r]
+            or [f for f, m in zip(per, moved) if m] or list(per))
     keys = [f.key() for f in pool]
     best = max(set(keys), key=lambda k: (keys.count(k), k[1]))
     generic = pool[keys.index(best)]
-    return NumericFigures(generic=generic, reference=ref, samples=per, configs=configs, moved=moved)
+    return NumericFigures(generic=generic, reference=ref, samples=per, configs=configs, moved=moved, regular=reg)
 
 
 # ------------------------------------------------------------------------ membership

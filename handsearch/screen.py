@@ -68,6 +68,8 @@ __all__ = [
 
 STEP = 0.12  #: tangent step (scaled units), as numeric.sample_configs
 WALK = 2  #: tangent steps per generic sample
+EXTRA = 8  #: further steps at most, for rows whose walk ended on a singular locus
+REG_STEP = 1e-4  #: probe step of the regularity test (scaled units)
 NEWTON_ITERS = 12
 SHRINK = 6  #: step halvings tried when Newton fails
 
@@ -247,8 +249,10 @@ def _project(tw, theta, g, iters=NEWTON_ITERS):
         A = _closure(J[act])
         At = np.swapaxes(A, -1, -2)
         G = A @ At
-        lam = 1e-12 * np.trace(G, axis1=-2, axis2=-1)[:, None, None]
-        y = np.linalg.solve(G + lam * eye, r[act][..., None])
+        # minimal-norm step with a truncated pseudo-inverse: a plain damped solve amplifies
+        # the residual's component outside the range of A (dependent closure equations, as
+        # every overconstrained hand has) and can drag Newton onto another branch
+        y = np.linalg.pinv(G, rcond=1e-12, hermitian=True) @ r[act][..., None]
         dx = -(At @ y)[..., 0]
         theta = theta.copy()
         g = g.copy()
@@ -305,6 +309,27 @@ def _unc(J, locked):
     F = J * (~locked)[..., None]
     rF = batch_rank(np.swapaxes(F, -1, -2))
     return _intersection(F, rF)
+
+
+def _irregular(tw, theta, g, J, valid, rng, m, kc) -> np.ndarray:
+    """Rows whose configuration is a singular point of the closure manifold (batched).
+
+    One random kernel direction per row, both senses: at a regular point Newton's
+    projection of a step ``t·k`` moves ``θ`` by ``O(t²)``; along a direction that does
+    not extend to finite motion (a random one, almost surely, at a singular point) it
+    moves by ``O(t)`` (:func:`handsearch.numeric.regular` tests every direction).
+    """
+    B = len(theta)
+    d = _kernel_step(J, valid, rng, B, m, kc)
+    d *= REG_STEP / STEP
+    bad = np.zeros(B, bool)
+    for sign in (1.0, -1.0):
+        th1 = theta + sign * d[:, : m * kc]
+        g1 = exp6_batch(sign * d[:, m * kc :]) @ g
+        th2, _, res = _project(tw, th1, g1)
+        moved = np.linalg.norm(th2 - th1, axis=1)
+        bad |= (moved > 1e-2 * REG_STEP) | ~(res < 1e3 * numeric.NEWTON_TOL)
+    return bad
 
 
 def _kernel_step(J, valid, rng, B, m, kc):
@@ -435,25 +460,33 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> 
     theta = np.zeros((B, m * kc))
     g = np.broadcast_to(np.eye(4), (B, 4, 4)).copy()
     converged = np.ones(B, bool)
-    J = J0
+    J = J0.copy()
     if perturb:
         rng = np.random.default_rng(seed)
-        for _ in range(WALK):
-            d = _kernel_step(J, valid, rng, B, m, kc)
-            pending = np.arange(B)
+        rows = np.arange(B)
+        for step in range(WALK + EXTRA):
+            if step >= WALK:
+                # walk on only where the walk ended on a singular locus of the closure
+                # manifold (as numeric.sample_configs does): Newton is drawn to those
+                rows = rows[_irregular(tw[rows], theta[rows], g[rows], J[rows], valid[rows], rng, m, kc)]
+                if not len(rows):
+                    break
+            d = _kernel_step(J[rows], valid[rows], rng, len(rows), m, kc)
+            pending = np.arange(len(rows))
             for _shrink in range(SHRINK):  # as numeric.sample_configs: halve the step on failure
-                th1 = theta[pending] + d[pending, : m * kc]
-                g1 = exp6_batch(d[pending, m * kc :]) @ g[pending]
-                th1, g1, res = _project(tw[pending], th1, g1)
+                idx = rows[pending]
+                th1 = theta[idx] + d[pending, : m * kc]
+                g1 = exp6_batch(d[pending, m * kc :]) @ g[idx]
+                th1, g1, res = _project(tw[idx], th1, g1)
                 ok = res < 1e3 * numeric.NEWTON_TOL
-                theta[pending[ok]] = th1[ok]
-                g[pending[ok]] = g1[ok]
+                theta[idx[ok]] = th1[ok]
+                g[idx[ok]] = g1[ok]
                 pending = pending[~ok]
                 if not len(pending):
                     break
                 d[pending] /= 2
-            converged[pending] = False
-            J, _ = _limbs(tw, theta.reshape(B, m, kc))
+            converged[rows[pending]] = False
+            J[rows], _ = _limbs(tw[rows], theta[rows].reshape(len(rows), m, kc))
 
     if pol.policy == "budget":
         act = _budget(J, valid, ca.actuable[L], pol.max, None)

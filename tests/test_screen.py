@@ -100,3 +100,43 @@ actuation: {policy: budget, max: 3}
         assert len(chosen) <= 3
         assert int(res.uncontrollable_dof[b]) == best[0], (chosen, best)
         assert len(chosen) == best[1], (chosen, best)
+
+
+def test_every_joint_and_contact_type_agrees_with_numeric():
+    """H, C, S joints and sliding, soft, rigid contacts: the screen's reference and generic
+    figures are the numeric engine's."""
+    from handsearch.space import loads
+
+    sp = loads(
+        """
+name: kinds
+fingers: 2
+palm: {bases: {pattern: opposed, radius: 30}}
+finger:
+  topologies: [RH, CR, SR, PU]
+  axes: [tangential, normal]
+  length: 40
+  pitch: 10
+  contact: {type: [sliding, soft, rigid], radius: 15, height: 60}
+""",
+        "kinds.yaml",
+    )
+    cat = generate.catalog(sp)
+    L = np.array(list(generate.iter_layouts(cat)))
+    L = L[np.random.default_rng(1).choice(len(L), min(40, len(L)), replace=False)]
+    r = screen.screen(cat, L, seed=0)
+    checked = 0
+    for b, row in enumerate(L):
+        hand = generate.build_hand(cat, row, actuated=r.actuated_names(cat, L, b))
+        m = numeric.build(hand)
+        f = numeric.figures_at(m, numeric.reference_config(m))
+        key = generate.layout_key(cat, row)
+        assert (r.ref_object_dof[b], r.ref_idle_dof[b], r.ref_uncontrollable_dof[b]) == (
+            f.object_dof, f.idle_dof, f.uncontrollable_dof), key
+        F = numeric.figures(hand)
+        if r.converged[b] and any(F.regular):
+            # where the judge reaches regular points of the closure manifold; on shaky or
+            # branched structures (every sample singular) both engines give upper bounds only
+            assert (r.object_dof[b], r.uncontrollable_dof[b]) == (F.object_dof, F.uncontrollable_dof), key
+            checked += 1
+    assert checked >= len(L) // 2
