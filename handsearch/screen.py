@@ -485,7 +485,8 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> 
                 if not len(pending):
                     break
                 d[pending] /= 2
-            converged[rows[pending]] = False
+            if step < WALK:  # an extra step that fails keeps the configuration reached
+                converged[rows[pending]] = False
             J[rows], _ = _limbs(tw[rows], theta[rows].reshape(len(rows), m, kc))
 
     if pol.policy == "budget":
