@@ -121,9 +121,15 @@ def _generic_pose(hand: HandSpec, fig, seed: int, conditioning, target: float = 
     return best
 
 
-def analyze(hand: HandSpec, seed: int = 0, samples: int = 5, symbolic: bool = True) -> AnalysisResult:
-    """Analyse ``hand``; figures are generic, the reference pose's are reported beside them."""
-    fig = numeric.figures(hand, samples=samples, seed=seed)
+def analyze(
+    hand: HandSpec, seed: int = 0, samples: int = 5, symbolic: bool = True,
+    figures: numeric.NumericFigures | None = None,
+) -> AnalysisResult:
+    """Analyse ``hand``; figures are generic, the reference pose's are reported beside them.
+
+    ``figures`` may pass the numeric figures already computed for ``hand`` (same seed).
+    """
+    fig = numeric.figures(hand, samples=samples, seed=seed) if figures is None else figures
     pts = hand.points()
     notes: list[str] = []
     if fig.reference_singular:

@@ -185,7 +185,7 @@ def full_scores(cat: Catalog, row: pd.Series, seed: int = 0, analyse: bool = Tru
     if analyse:
         from .analysis import analyze
 
-        res = analyze(hand, seed=seed)
+        res = analyze(hand, seed=seed, figures=fig)
         d = res.to_dict()
         out.update(
             motion=str(res.motion),
