@@ -53,6 +53,7 @@ __all__ = [
     "hands",
     "joints",
     "points",
+    "span_equal",
     "unit_vectors",
 ]
 
@@ -161,3 +162,19 @@ def hands(
     return HandSpec(
         name="random", fingers=fs, actuated=actuated, reference=reference, source="<hypothesis>"
     )
+
+
+def span_equal(A, B, L: float, tol: float = 1e-6) -> bool:
+    """Row spaces of two twist bases (palm units) are equal (compared in scaled units)."""
+
+    def proj(M):
+        M = np.array(M, dtype=float).reshape(-1, 6)
+        M[:, 3:] /= L
+        if M.shape[0] == 0:
+            return np.zeros((6, 6))
+        Q, _ = np.linalg.qr(M.T)
+        r = np.linalg.matrix_rank(M.T, 1e-9)
+        Q = Q[:, :r]
+        return Q @ Q.T
+
+    return bool(np.abs(proj(A) - proj(B)).max() < tol)

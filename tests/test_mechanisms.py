@@ -27,6 +27,8 @@ from handsearch.pinocchio_bridge import (
 )
 from handsearch.spec import ContactType
 
+from .strategies import span_equal
+
 MECH = Path(__file__).resolve().parents[1] / "search_spaces" / "mechanisms"
 EX, EY, EZ = np.eye(3)
 
@@ -55,22 +57,6 @@ def algebra(kind: str, **kw) -> np.ndarray:
     if kind == "X":  # Schoenflies: rotation about u + all translations
         return np.concatenate([rot(kw["u"], (0, 0, 0))[None], algebra("T")])
     raise ValueError(kind)
-
-
-def span_equal(A, B, L: float, tol: float = 1e-6) -> bool:
-    """Row spaces of two twist bases (palm units) are equal (compared in scaled units)."""
-
-    def proj(M):
-        M = np.array(M, dtype=float).reshape(-1, 6)
-        M[:, 3:] /= L
-        if M.shape[0] == 0:
-            return np.zeros((6, 6))
-        Q, _ = np.linalg.qr(M.T)
-        r = np.linalg.matrix_rank(M.T, 1e-9)
-        Q = Q[:, :r]
-        return Q @ Q.T
-
-    return bool(np.abs(proj(A) - proj(B)).max() < tol)
 
 
 def T(v) -> np.ndarray:

@@ -8,7 +8,7 @@ from handsearch import numeric, screws
 from handsearch.analysis import analyze
 from handsearch.load import loads
 
-from .strategies import hands
+from .strategies import hands, span_equal
 
 
 def one_finger(joints: str, contact: str) -> str:
@@ -134,6 +134,4 @@ def test_reposed_hand_at_its_reference_is_the_hand_at_that_configuration(hand):
     assert ref.key() == at.key()
     if not len(at.object_twists):
         return
-    a = at.object_twists / np.maximum(1.0, np.abs(at.object_twists).max())
-    b = ref.object_twists / np.maximum(1.0, np.abs(ref.object_twists).max())
-    assert np.linalg.matrix_rank(np.vstack([a, b]), tol=1e-6) == len(a)  # same span
+    assert span_equal(at.object_twists, ref.object_twists, hand.length_scale())

@@ -21,10 +21,7 @@ from handsearch.pinocchio_bridge import (
     to_handsearch_twist,
 )
 
-try:
-    from tests.strategies import hands
-except ImportError:  # tests/ is not a package
-    from strategies import hands
+from .strategies import hands, span_equal
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_HANDS = sorted(glob.glob(str(ROOT / "search_spaces" / "hands" / "*.yaml")))
@@ -42,20 +39,6 @@ def pin_key(fig: dict) -> tuple[int, ...]:
 
 def num_key(f: numeric.Figures) -> tuple[int, ...]:
     return (f.config_dof, f.object_dof, f.idle_dof, f.uncontrollable_dof)
-
-
-def same_space(A: np.ndarray, B: np.ndarray, L: float, tol: float = 1e-6) -> bool:
-    """Row spaces of two twist bases (palm units) are equal (compared in scaled units)."""
-
-    def proj(M):
-        M = np.array(M, dtype=float).reshape(-1, 6)
-        M[:, 3:] /= L
-        if M.shape[0] == 0:
-            return np.zeros((6, 6))
-        Q, _ = np.linalg.qr(M.T)
-        return Q @ Q.T
-
-    return bool(np.abs(proj(A) - proj(B)).max() < tol)
 
 
 def well_conditioned(hand) -> bool:
@@ -95,8 +78,8 @@ def test_paper_hands_match_numeric_reference_and_generic(path):
     assert fig.reference_singular is False
     assert pin_key(pf) == num_key(fig.generic)
     L = hand.length_scale()
-    assert same_space(pf["object_twists"], fig.reference.object_twists, L)
-    assert same_space(pf["uncontrollable_twists"], fig.reference.uncontrollable_twists, L)
+    assert span_equal(pf["object_twists"], fig.reference.object_twists, L)
+    assert span_equal(pf["uncontrollable_twists"], fig.reference.uncontrollable_twists, L)
 
 
 @pytest.mark.parametrize("path", PAPER_HANDS, ids=lambda p: Path(p).stem)
@@ -127,7 +110,7 @@ def test_paper_hands_at_numeric_generic_configs(path):
         assert constraint_residual(ph, q) < 1e-8 * hand.length_scale()
         pf = pinocchio_figures(hand, q=q)
         assert pin_key(pf) == num_key(f)
-        assert same_space(pf["object_twists"], f.object_twists, hand.length_scale())
+        assert span_equal(pf["object_twists"], f.object_twists, hand.length_scale())
 
 
 # ------------------------------------------------------------------ conventions
@@ -210,7 +193,7 @@ def test_all_joint_types_against_numeric():
     ref = numeric.figures_at(model, numeric.reference_config(model))
     pf = pinocchio_figures(hand)
     assert pin_key(pf) == num_key(ref)
-    assert same_space(pf["object_twists"], ref.object_twists, hand.length_scale())
+    assert span_equal(pf["object_twists"], ref.object_twists, hand.length_scale())
     assert pin_key(pinocchio_figures(hand, method="frames")) == pin_key(pf)
 
 
@@ -226,8 +209,8 @@ def test_random_point_contact_hands_match_numeric(hand):
     assert pf["uncontrollable_dof"] == ref.uncontrollable_dof
     assert pf["config_dof"] == ref.config_dof
     L = hand.length_scale()
-    assert same_space(pf["object_twists"], ref.object_twists, L)
-    assert same_space(pf["uncontrollable_twists"], ref.uncontrollable_twists, L)
+    assert span_equal(pf["object_twists"], ref.object_twists, L)
+    assert span_equal(pf["uncontrollable_twists"], ref.uncontrollable_twists, L)
 
 
 @settings(RANDOM, max_examples=50)
