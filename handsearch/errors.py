@@ -55,14 +55,3 @@ class ExpressionError(HandsearchError, ValueError):
 
 class NumericError(HandsearchError, RuntimeError):
     """The numeric engine could not reach the closure manifold (Newton did not converge)."""
-
-
-def run_guarded(fn, *args) -> int:
-    """Run a command function; a :class:`HandsearchError` becomes one stderr line and exit 2."""
-    import sys
-
-    try:
-        return int(fn(*args) or 0)
-    except HandsearchError as exc:
-        print(f"handsearch: error: {exc}", file=sys.stderr)
-        return 2

@@ -1,6 +1,6 @@
 """Hypothesis strategies for random hands (reusable by every test module).
 
-``hands()`` draws a :class:`~handsearch.spec.HandSpec` directly (no file): 1–4
+``hands()`` draws a :class:`~handsearch.model.spec.HandSpec` directly (no file): 1–4
 fingers, each of 0–4 joints drawn from ``joint_types`` (default R, P, U; add ``H``,
 ``C`` or ``S`` if wanted), axes that are coordinate axes (±x, ±y, ±z, kept exact) or
 random unit vectors (floats), integer or half-integer points in a ±50 box, contacts of
@@ -34,7 +34,7 @@ import numpy as np
 from hypothesis import assume
 from hypothesis import strategies as st
 
-from handsearch.spec import (
+from handsearch.model.spec import (
     ACTUABLE_TYPES,
     Contact,
     ContactType,

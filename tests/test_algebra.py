@@ -13,8 +13,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from handsearch import geom, screws
-from handsearch.algebra import (
+from handsearch.algebra.rules import (
     generated,
     identify,
     includes,
@@ -26,7 +25,8 @@ from handsearch.algebra import (
     product3_with_rule,
     product_with_rule,
 )
-from handsearch.subgroups import T2, T3, C, D, G, H, I, Kind, R, S, Subgroup, T, X, Y
+from handsearch.algebra.subgroups import T2, T3, C, D, G, H, I, Kind, R, S, Subgroup, T, X, Y
+from handsearch.core import geom, screws
 
 TOL = 1e-9
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -10,11 +10,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from handsearch import enumerate_cmd as ec
-from handsearch import generate, numeric, screen
-from handsearch import primitives as prim
-from handsearch.load import load_hand
-from handsearch.space import PrimitiveSpec, load_space
+from handsearch.cli import enumerate as enumerate_cli
+from handsearch.engine import numeric
+from handsearch.model.handfile import load_hand
+from handsearch.search import generate, screen
+from handsearch.search import pipeline as ec
+from handsearch.search import primitives as prim
+from handsearch.search.space import PrimitiveSpec, load_space
 
 QS = "search_spaces/quickstart.yaml"
 
@@ -114,7 +116,7 @@ def test_resume_after_kill_gives_same_table(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_sigkill_and_resume(tmp_path):
-    args = [sys.executable, "-m", "handsearch.enumerate_cmd", "search_spaces/two_finger.yaml", "--limit", "30000",
+    args = [sys.executable, "-m", "handsearch.cli.enumerate", "search_spaces/two_finger.yaml", "--limit", "30000",
             "--chunk-size", "1024", "--top", "0", "--no-progress"]
     ref = subprocess.run(args + ["--out", str(tmp_path / "ref")], check=True, capture_output=True)
     assert ref.returncode == 0
@@ -152,6 +154,6 @@ def test_report_and_manifest(tmp_path):
 def test_bad_space_file_cli_error(tmp_path, capsys):
     p = tmp_path / "bad.yaml"
     p.write_text("name: b\nfingers: 2\npalm: {bases: {pattern: opposed}}\nfinger: {topologies: [RZ], axes: [x]}\n")
-    assert ec.main([str(p), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert enumerate_cli.main([str(p), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "bad.yaml: finger.topologies[0]: must be a string of joint letters" in err

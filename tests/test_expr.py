@@ -2,9 +2,9 @@
 
 import pytest
 
-from handsearch import subgroups as sg
-from handsearch.expr import parse
-from handsearch.load import load_hand
+from handsearch.algebra import subgroups as sg
+from handsearch.algebra.expr import parse
+from handsearch.model.handfile import load_hand
 
 
 @pytest.fixture

@@ -4,8 +4,9 @@
 import numpy as np
 import pytest
 
-from handsearch import generate, numeric
-from handsearch.space import load_space, loads
+from handsearch.engine import numeric
+from handsearch.search import generate
+from handsearch.search.space import load_space, loads
 
 TINY = """
 name: tiny

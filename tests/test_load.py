@@ -6,8 +6,8 @@ import pytest
 
 from handsearch.cli import main
 from handsearch.errors import SpecError
-from handsearch.load import dump_hand, load_hand, loads
-from handsearch.spec import ContactType, JointType
+from handsearch.model.handfile import dump_hand, load_hand, loads
+from handsearch.model.spec import ContactType, JointType
 
 GOOD = """
 name: demo

@@ -17,15 +17,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from handsearch import numeric, screws
-from handsearch.load import load_hand
-from handsearch.pinocchio_bridge import (
+from handsearch.core import screws
+from handsearch.engine import numeric
+from handsearch.engine.pinocchio_bridge import (
     build_pinocchio,
     configuration,
     constraint_residual,
     pinocchio_figures,
 )
-from handsearch.spec import ContactType
+from handsearch.model.handfile import load_hand
+from handsearch.model.spec import ContactType
 
 from .strategies import span_equal
 

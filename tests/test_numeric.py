@@ -4,9 +4,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 
-from handsearch import numeric, screws
-from handsearch.analysis import analyze
-from handsearch.load import loads
+from handsearch.analysis.analyze import analyze
+from handsearch.core import screws
+from handsearch.engine import numeric
+from handsearch.engine.repose import repose
+from handsearch.model.handfile import loads
 
 from .strategies import hands, span_equal
 
@@ -101,8 +103,8 @@ fingers:
 def test_near_singular_hand_is_inconclusive_not_rejected():
     """A limb within σmin/σmax ≈ 3e-4 of a singular pose: {D} is its motion set (rank 6),
     but samples small enough to show it are below the solver's resolution."""
-    from handsearch.check import check, conditioning
-    from handsearch.subgroups import D, Product
+    from handsearch.algebra.subgroups import D, Product
+    from handsearch.engine.check import check, conditioning
 
     hand = loads(
         """
@@ -129,7 +131,7 @@ def test_reposed_hand_at_its_reference_is_the_hand_at_that_configuration(hand):
     model = numeric.build(hand)
     cfg = numeric.sample_configs(model, 1, seed=3)[0]
     at = numeric.figures_at(model, cfg)
-    moved = numeric.build(numeric.repose(hand, cfg))
+    moved = numeric.build(repose(hand, cfg))
     ref = numeric.figures_at(moved, numeric.reference_config(moved))
     assert ref.key() == at.key()
     if not len(at.object_twists):

@@ -12,11 +12,13 @@ import itertools
 import numpy as np
 import pytest
 
-from handsearch import numeric, screws
-from handsearch.analysis import actuator_sets, analyze
-from handsearch.check import check
-from handsearch.expr import parse
-from handsearch.load import load_hand
+from handsearch.algebra.expr import parse
+from handsearch.analysis.actuators import actuator_sets
+from handsearch.analysis.analyze import analyze
+from handsearch.core import screws
+from handsearch.engine import numeric
+from handsearch.engine.check import check
+from handsearch.model.handfile import load_hand
 
 from .conftest import HANDS
 
@@ -162,7 +164,7 @@ def test_generic_figures_do_not_depend_on_seed(name):
 def test_singular_reference_is_detected():
     """Straight fingers (A, B, C collinear) lose a DOF at the reference only."""
     text = (HANDS / "2F-2RR.yaml").read_text().replace("[-15, 0, 60]", "[-30, 0, 60]").replace("[15, 0, 60]", "[30, 0, 60]")
-    from handsearch.load import loads
+    from handsearch.model.handfile import loads
 
     h = loads(text, "straight.yaml")
     f = numeric.figures(h)
@@ -189,7 +191,7 @@ def test_locking_every_subset_is_consistent_with_full_lock():
 
 def test_singular_reference_composition_is_derived_at_a_generic_configuration():
     text = (HANDS / "2F-2RR.yaml").read_text().replace("[-15, 0, 60]", "[-30, 0, 60]").replace("[15, 0, 60]", "[30, 0, 60]")
-    from handsearch.load import loads
+    from handsearch.model.handfile import loads
 
     r = analyze(loads(text, "straight.yaml"))
     assert r.reference_singular

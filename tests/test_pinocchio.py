@@ -9,10 +9,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
-from handsearch import numeric
-from handsearch.errors import HandsearchError
-from handsearch.load import load_hand, loads
-from handsearch.pinocchio_bridge import (
+from handsearch.engine import numeric
+from handsearch.engine.pinocchio_bridge import (
     build_pinocchio,
     configuration,
     constraint_jacobian,
@@ -20,6 +18,8 @@ from handsearch.pinocchio_bridge import (
     pinocchio_figures,
     to_handsearch_twist,
 )
+from handsearch.errors import HandsearchError
+from handsearch.model.handfile import load_hand, loads
 
 from .strategies import hands, span_equal
 

@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
-from handsearch import numeric
-from handsearch import subgroups as sg
-from handsearch.analysis import analyze
-from handsearch.check import check
-from handsearch.expr import parse
-from handsearch.load import load_hand
-from handsearch.reduce import constraint_graph, finger_factors, reduce_hand, serial_reduce
-from handsearch.render import latex_expr, render_derivation
+from handsearch.algebra import subgroups as sg
+from handsearch.algebra.expr import parse
+from handsearch.analysis.analyze import analyze
+from handsearch.analysis.reduce import constraint_graph, finger_factors, reduce_hand, serial_reduce
+from handsearch.engine import numeric
+from handsearch.engine.check import check
+from handsearch.model.handfile import load_hand
+from handsearch.report.derivation import latex_expr, render_derivation
 
 from .strategies import hands
 

@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 
-from handsearch import generate, numeric, screen, screws
-from handsearch.space import load_space
+from handsearch.core import batched, linalg, screws
+from handsearch.engine import numeric
+from handsearch.search import generate, screen
+from handsearch.search.space import load_space
 
 
 def _sample(space, n, seed=0, chunk=1):
@@ -50,10 +52,10 @@ def test_batched_exp_log_match_screws():
     rng = np.random.default_rng(0)
     xi = rng.standard_normal((50, 6)) * 0.7
     xi[:5, :3] *= 1e-6
-    g = screen.exp6_batch(xi)
+    g = batched.exp6_batch(xi)
     for k in range(50):
         assert np.allclose(g[k], screws.exp6(xi[k]), atol=1e-12)
-        assert np.allclose(screen.log6_batch(g[k][None])[0], screws.log6(g[k]), atol=1e-9)
+        assert np.allclose(batched.log6_batch(g[k][None])[0], screws.log6(g[k]), atol=1e-9)
 
 
 def test_dexterity_range_and_rank():
@@ -61,7 +63,7 @@ def test_dexterity_range_and_rank():
     r = screen.screen(cat, L, perturb=False)
     assert ((r.dexterity >= 0) & (r.dexterity <= 1)).all()
     M = np.random.default_rng(1).standard_normal((10, 6, 4))
-    assert (screen.batch_rank(M) == 4).all()
+    assert (linalg.batch_rank(M) == 4).all()
 
 
 def test_budget_actuation_matches_actuator_sets():
@@ -70,10 +72,10 @@ def test_budget_actuation_matches_actuator_sets():
     locking every subset in the numeric engine."""
     import numpy as np
 
-    from handsearch import generate
-    from handsearch.analysis import actuator_sets
-    from handsearch.screen import screen
-    from handsearch.space import loads
+    from handsearch.analysis.actuators import actuator_sets
+    from handsearch.search import generate
+    from handsearch.search.screen import screen
+    from handsearch.search.space import loads
 
     sp = loads(
         """
@@ -105,7 +107,7 @@ actuation: {policy: budget, max: 3}
 def test_every_joint_and_contact_type_agrees_with_numeric():
     """H, C, S joints and sliding, soft, rigid contacts: the screen's reference and generic
     figures are the numeric engine's."""
-    from handsearch.space import loads
+    from handsearch.search.space import loads
 
     sp = loads(
         """

@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from handsearch import screws
+from handsearch.core import screws
 
 vec6 = st.lists(st.floats(-2, 2), min_size=6, max_size=6).map(np.array)
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from handsearch.errors import SpecError
-from handsearch.space import load_space, loads
+from handsearch.search.space import load_space, loads
 
 SPACES = sorted(Path("search_spaces").glob("*.yaml")) if Path("search_spaces").exists() else []
 

@@ -1,0 +1,74 @@
+"""Actuator sets: which K-subsets of a hand's 1-DOF joints make it rigid when locked.
+
+Examples
+--------
+>>> from handsearch.model.handfile import load_hand
+>>> rep = actuator_sets(load_hand("search_spaces/hands/2F-2RR.yaml"), 3)
+>>> rep.total, len(rep.rigid)
+(4, 0)
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+from handsearch.algebra.describe import describe
+from handsearch.engine import numeric
+from handsearch.model.spec import HandSpec
+
+__all__ = ["ActuatorReport", "actuator_sets"]
+
+
+@dataclass(frozen=True, slots=True)
+class ActuatorReport:
+    """Which K-subsets of the 1-DOF joints make the hand rigid when locked."""
+
+    hand: str
+    size: int
+    total: int
+    rigid: tuple[tuple[str, ...], ...]
+    not_rigid: tuple[dict, ...]
+
+    def to_dict(self) -> dict:
+        return {
+            "hand": self.hand,
+            "size": self.size,
+            "total": self.total,
+            "rigid": [list(r) for r in self.rigid],
+            "not_rigid": [dict(d) for d in self.not_rigid],
+        }
+
+
+def actuator_sets(hand: HandSpec, size: int, seed: int = 0, samples: int = 5) -> ActuatorReport:
+    """Lock every ``size``-subset of the actuable coordinates and report what still moves.
+
+    Figures are generic (the mode over sampled configurations of the closed chain); the
+    motion left is described at the reference pose.
+    """
+    joints = hand.actuable
+    if not 0 <= size <= len(joints):
+        raise ValueError(f"--size must be between 0 and {len(joints)} (the hand's 1-DOF joints), got {size}")
+    model = numeric.build(hand)
+    configs = numeric.sample_configs(model, samples, seed)
+    ref = numeric.reference_config(model)
+    pts = hand.points()
+    rigid, not_rigid = [], []
+    for subset in itertools.combinations(joints, size):
+        dofs = [numeric.figures_at(model, c, locked=subset).uncontrollable_dof for c in configs]
+        dof = max(set(dofs), key=lambda k: (dofs.count(k), k))
+        if dof == 0:
+            rigid.append(subset)
+            continue
+        rf = numeric.figures_at(model, ref, locked=subset)
+        d = describe(rf.uncontrollable_twists, pts) if rf.uncontrollable_dof == dof else None
+        not_rigid.append(
+            {
+                "joints": list(subset),
+                "uncontrollable_dof": dof,
+                "motion": d.notation if d else f"{dof}-dimensional motion (at a generic configuration)",
+                "description": d.prose if d else "",
+            }
+        )
+    return ActuatorReport(hand.name, size, math.comb(len(joints), size), tuple(rigid), tuple(not_rigid))

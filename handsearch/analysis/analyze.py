@@ -1,0 +1,222 @@
+"""Analyse a hand: object DOF, idle DOF, uncontrollable motion, actuator subsets.
+
+:func:`analyze` combines the numeric engine (the judge, :mod:`handsearch.engine.numeric`) with
+the description of what it finds (:mod:`handsearch.algebra.describe`) and, when available, the
+symbolic reduction (:mod:`handsearch.analysis.reduce`), every printed composition checked by
+:func:`handsearch.engine.check.check`.
+
+Examples
+--------
+>>> from handsearch.model.handfile import load_hand
+>>> res = analyze(load_hand("search_spaces/hands/2F-2RR.yaml"))
+>>> res.object_dof, res.uncontrollable_dof, res.uncontrollable_motion
+(4, 1, '{R(C1, c1c2)}')
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from handsearch.algebra.describe import Description, describe
+from handsearch.algebra.subgroups import Product
+from handsearch.engine import numeric
+from handsearch.engine.check import check
+from handsearch.engine.repose import repose
+from handsearch.model.spec import HandSpec
+
+__all__ = ["AnalysisResult", "analyze"]
+
+
+@dataclass(frozen=True, slots=True)
+class AnalysisResult:
+    """Everything ``handsearch analyze`` reports (see :meth:`to_dict` for the JSON contract)."""
+
+    name: str
+    units: str
+    object_dof: int
+    config_dof: int
+    cgk_mobility: int
+    idle_dof: int
+    reference_singular: bool
+    reference: dict
+    actuated: tuple[str, ...]
+    uncontrollable_dof: int
+    uncontrollable_motion: str
+    uncontrollable_description: str
+    uncontrollable_verdict: str
+    motion: str
+    motion_description: str
+    motion_verdict: str
+    derivation: tuple = ()
+    notes: tuple[str, ...] = ()
+    samples_agree: bool = True
+    graph: object = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "units": self.units,
+            "object_dof": self.object_dof,
+            "cgk_mobility": self.cgk_mobility,
+            "idle_dof": self.idle_dof,
+            "config_dof": self.config_dof,
+            "reference_singular": self.reference_singular,
+            "reference": dict(self.reference),
+            "actuated": list(self.actuated),
+            "uncontrollable_dof": self.uncontrollable_dof,
+            "uncontrollable_motion": self.uncontrollable_motion,
+            "uncontrollable_description": self.uncontrollable_description,
+            "uncontrollable_verdict": self.uncontrollable_verdict,
+            "motion": self.motion,
+            "motion_description": self.motion_description,
+            "motion_verdict": self.motion_verdict,
+            "derivation": [s.to_dict() if hasattr(s, "to_dict") else s for s in self.derivation],
+            "notes": list(self.notes),
+            "samples_agree": self.samples_agree,
+        }
+
+
+def _verify(hand: HandSpec, d: Description, locked=(), seed: int = 0) -> str:
+    """Verdict of a described space: check its subgroup against the finite manifold."""
+    if d.subgroup is None:
+        return "numeric"
+    return check(hand, Product((d.subgroup,)) if d.subgroup.dim else Product(()), seed=seed, locked=locked).verdict
+
+
+def _pick(fig: numeric.NumericFigures, attr: str) -> tuple[np.ndarray, bool]:
+    """Twists to describe: the reference's when it is regular, else a generic sample's."""
+    if not fig.reference_singular:
+        return getattr(fig.reference, attr), True
+    return getattr(fig.generic, attr), False
+
+
+def _generic_pose(hand: HandSpec, fig, seed: int, conditioning, target: float = 0.05, steps: int = 30) -> HandSpec:
+    """The hand re-posed at a well-conditioned generic configuration with the generic figures.
+
+    Walks on from the sampled configurations and keeps the best-conditioned pose whose
+    figures are the generic ones (stops once ``σ_min/σ_max ≥ target``); ``hand`` itself if
+    none is found.
+    """
+    model = numeric.build(hand)
+    rng = np.random.default_rng([seed, 7])
+    best, best_c = hand, -1.0
+    starts = [c for i, c in enumerate(fig.configs) if fig.samples[i].key() == fig.generic.key()]
+    for start in starts[:2]:
+        cfg = start
+        for _ in range(steps):
+            if numeric.figures_at(model, cfg).key() == fig.generic.key():
+                moved = repose(hand, cfg)
+                c = conditioning(numeric.build(moved))
+                if c > best_c:
+                    best, best_c = moved, c
+                if c >= target:
+                    return best
+            cfg = numeric.walk(model, cfg, rng, 1)
+    return best
+
+
+def analyze(
+    hand: HandSpec, seed: int = 0, samples: int = 5, symbolic: bool = True,
+    figures: numeric.NumericFigures | None = None,
+) -> AnalysisResult:
+    """Analyse ``hand``; figures are generic, the reference pose's are reported beside them.
+
+    ``figures`` may pass the numeric figures already computed for ``hand`` (same seed).
+    """
+    fig = numeric.figures(hand, samples=samples, seed=seed) if figures is None else figures
+    pts = hand.points()
+    notes: list[str] = []
+    if fig.reference_singular:
+        r, g = fig.reference, fig.generic
+        notes.append(
+            "the reference pose is singular: it gives object DOF "
+            f"{r.object_dof}, idle DOF {r.idle_dof}, uncontrollable DOF {r.uncontrollable_dof}, "
+            f"where generic configurations near it give {g.object_dof}, {g.idle_dof}, {g.uncontrollable_dof}"
+        )
+    if fig.moved and not all(fig.moved) and fig.config_dof > 0:
+        notes.append(
+            f"{fig.moved.count(False)} of {len(fig.moved)} sampled configurations could not leave the reference "
+            "pose (Newton failed): the generic figures rest on the others"
+        )
+    if fig.regular and not any(fig.regular) and fig.config_dof > 0:
+        notes.append(
+            "every sampled configuration is a singular point of the closure manifold (a shaky or "
+            "branched structure: some tangent directions do not extend to finite motion); the DOF "
+            "given are upper bounds"
+        )
+    if not fig.samples_agree:
+        notes.append("sampled configurations disagree; the figures given are the most frequent ones")
+    cgk = hand.cgk_mobility()
+    if cgk != fig.config_dof:
+        notes.append(
+            f"CGK mobility {cgk} differs from the closed chain's generic mobility {fig.config_dof} "
+            "(dependent constraints or special geometry)"
+        )
+    tw, at_ref = _pick(fig, "object_twists")
+    motion = describe(tw, pts)
+    utw, uref = _pick(fig, "uncontrollable_twists")
+    unc = describe(utw, pts)
+    m_verdict = _verify(hand, motion, seed=seed) if at_ref else "numeric"
+    u_verdict = _verify(hand, unc, locked=hand.actuated, seed=seed) if uref else "numeric"
+    derivation: tuple = ()
+    graph = None
+    motion_text, motion_prose = motion.notation, motion.prose
+    if symbolic:
+        try:
+            from handsearch.analysis import reduce as _reduce
+        except ImportError:  # the reduction engine is optional
+            _reduce = None
+        if _reduce is not None:
+            red_hand = hand
+            if fig.reference_singular:
+                # derive at a generic configuration: the hand re-posed there (names kept)
+                from handsearch.engine.check import conditioning
+
+                red_hand = _generic_pose(hand, fig, seed, conditioning)
+                if red_hand is not hand:
+                    notes.append(
+                        "the composition and derivation are taken at a generic configuration near the "
+                        "singular reference pose: every joint, contact and O moved with the fingers"
+                    )
+            red = _reduce.reduce_hand(red_hand, seed=seed)
+            motion_text, m_verdict, derivation = red.motion, red.verdict, tuple(red.steps)
+            motion_prose = red.description or motion_prose
+            graph = red.graph
+            if red.uncontrollable is not None:
+                unc = Description(unc.dim, red.uncontrollable, unc.prose, unc.subgroup)
+                u_verdict = red.uncontrollable_verdict
+            notes.extend(red.notes)
+    ref = fig.reference
+    return AnalysisResult(
+        name=hand.name,
+        units=hand.units,
+        object_dof=fig.object_dof,
+        config_dof=fig.config_dof,
+        cgk_mobility=cgk,
+        idle_dof=fig.idle_dof,
+        reference_singular=fig.reference_singular,
+        reference={
+            "object_dof": ref.object_dof,
+            "idle_dof": ref.idle_dof,
+            "config_dof": ref.config_dof,
+            "uncontrollable_dof": ref.uncontrollable_dof,
+        },
+        actuated=hand.actuated,
+        uncontrollable_dof=fig.uncontrollable_dof,
+        uncontrollable_motion=unc.notation,
+        uncontrollable_description=unc.prose,
+        uncontrollable_verdict=u_verdict,
+        motion=motion_text,
+        motion_description=motion_prose,
+        motion_verdict=m_verdict,
+        derivation=derivation,
+        notes=tuple(notes),
+        samples_agree=fig.samples_agree,
+        graph=graph,
+    )
+
+
+
+

@@ -1,0 +1,68 @@
+"""``handsearch enumerate SPACE``: the command over :func:`handsearch.search.pipeline.enumerate_space`."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+from handsearch.errors import HandsearchError
+from handsearch.search import pipeline
+
+__all__ = ["add_parser", "main", "run"]
+
+
+# ------------------------------------------------------------------------------- CLI
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``enumerate`` on an argparse sub-parsers object."""
+    p = subparsers.add_parser(
+        "enumerate", help="screen every layout of a design space into ranked tables and a report",
+        description="Enumerate a design space (search_spaces/*.yaml), drop symmetric duplicates, screen, "
+        "rank, analyse the top in full and write results/<space>/ (resumable after a kill).",
+    )
+    _arguments(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def _arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("space", help="design-space file (.yaml or .toml)")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--out", default=None, help="output folder (default results/<space name>)")
+    p.add_argument("--top", type=int, default=None, help="layouts to analyse in full and export (default: the space's top, 20)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the generic-configuration steps (default: the space's)")
+    p.add_argument("--limit", type=int, default=None, help="screen only the first N candidate layouts (or N samples)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--chunk-size", type=int, default=pipeline.CHUNK, help=argparse.SUPPRESS)
+
+
+def run(args) -> int:
+    """Run ``enumerate`` from parsed arguments; prints a summary, returns the exit code."""
+    if args.jobs < 1:
+        raise HandsearchError(f"--jobs must be >= 1, got {args.jobs}")
+    res = pipeline.enumerate_space(args.space, args.out, args.jobs, args.top, args.seed, args.limit,
+                          progress=not args.no_progress, chunk_size=args.chunk_size)
+    c, t = res.counts, res.timings
+    print(f"{args.space}: {c['raw']} raw option combinations, {c['candidates']} candidates, "
+          f"{c['screened']} unique layouts screened in {t['screen_s']:.1f} s, {c['feasible']} feasible, "
+          f"top {c['full']} analysed in full ({t['full_s']:.1f} s)")
+    cols = ["rank", "key", "object_dof", "controllable_dof", "uncontrollable_dof", "n_actuators", "primitives_met", "motion"]
+    if len(res.table):
+        print(res.table[cols].head(5).to_string(index=False))
+    print(f"wrote {res.out}/ranked.csv, ranked.parquet, ranked.md, report.html, manifest.json, hands/")
+    return 0
+
+
+def main(argv=None) -> int:
+    """Stand-alone entry: ``python -m handsearch.cli.enumerate SPACE [...]``."""
+    from handsearch.cli.runner import run_guarded
+
+    p = argparse.ArgumentParser(prog="handsearch enumerate")
+    _arguments(p)
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(message)s")
+    return run_guarded(run, args)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,161 @@
+"""The hand commands: ``analyze``, ``actuators`` and ``check`` (parsers and runners)."""
+
+from __future__ import annotations
+
+import json
+
+from handsearch.errors import HandsearchError
+
+__all__ = ["add_parsers", "cmd_actuators", "cmd_analyze", "cmd_check"]
+
+
+def _hand(path: str):
+    from handsearch.model.handfile import load_hand
+
+    return load_hand(path)
+
+
+# --------------------------------------------------------------------------- analyze
+def _fmt_verdict(v: str) -> str:
+    return {
+        "finite": "finite: holds for finite displacements (checked numerically)",
+        "first-order": "first-order: only the tangent spaces agree (checked numerically)",
+        "no": "no: the numeric check rejects it",
+        "numeric": "numeric description (no exact product of subgroups found)",
+        "inconclusive": "inconclusive: the hand is too close to a singular pose at the reference to decide",
+    }.get(v, v)
+
+
+def _analyze_text(res, show_derivation: bool, fmt: str) -> str:
+    d = res.to_dict()
+    lines = [f"{d['name']}"]
+    lines.append(f"  object DOF          {d['object_dof']}   (generic; CGK mobility {d['cgk_mobility']}, idle DOF {d['idle_dof']})")
+    lines.append(f"  motion              {d['motion']}")
+    if d["motion_description"] and d["motion_description"] != d["motion"]:
+        lines.append(f"                      {d['motion_description']}")
+    lines.append(f"  verdict             {_fmt_verdict(d['motion_verdict'])}")
+    lines.append(f"  actuated            {', '.join(d['actuated']) or '(none)'}")
+    lines.append(f"  uncontrollable DOF  {d['uncontrollable_dof']}")
+    lines.append(f"  uncontrollable      {d['uncontrollable_motion']}")
+    if d["uncontrollable_description"] != d["uncontrollable_motion"]:
+        lines.append(f"                      {d['uncontrollable_description']}")
+    lines.append(f"  verdict             {_fmt_verdict(d['uncontrollable_verdict'])}")
+    r = d["reference"]
+    if d["reference_singular"]:
+        lines.append(
+            f"  reference pose      SINGULAR: object DOF {r['object_dof']}, idle DOF {r['idle_dof']}, "
+            f"uncontrollable DOF {r['uncontrollable_dof']} (generic figures above)"
+        )
+    else:
+        lines.append("  reference pose      regular (same figures as generic configurations near it)")
+    for n in d["notes"]:
+        lines.append(f"  note: {n}")
+    if show_derivation:
+        lines.append("")
+        lines.append(_derivation_text(res, fmt))
+    return "\n".join(lines)
+
+
+def _derivation_text(res, fmt: str) -> str:
+    try:
+        from handsearch.report.derivation import render_derivation
+    except ImportError:
+        return "(no derivation: the reduction engine is not available)"
+    return render_derivation(res, fmt)
+
+
+def cmd_analyze(args) -> int:
+    from handsearch.analysis.analyze import analyze
+
+    if args.samples < 1:
+        raise HandsearchError(f"--samples must be at least 1, got {args.samples}")
+    hand = _hand(args.hand)
+    res = analyze(hand, seed=args.seed, samples=args.samples)
+    if args.graph:
+        from handsearch.report.graph import draw_graph
+
+        draw_graph(res, args.graph)
+    if args.json:
+        print(json.dumps(res.to_dict(), indent=2, ensure_ascii=False))
+    elif args.derivation and args.format != "text":
+        print(_derivation_text(res, args.format))
+    else:
+        print(_analyze_text(res, args.derivation, args.format))
+    return 0
+
+
+# ------------------------------------------------------------------------- actuators
+def cmd_actuators(args) -> int:
+    from handsearch.analysis.actuators import actuator_sets
+
+    hand = _hand(args.hand)
+    try:
+        rep = actuator_sets(hand, args.size, seed=args.seed)
+    except ValueError as exc:
+        raise HandsearchError(f"{args.hand}: {exc}") from None
+    if args.json:
+        print(json.dumps(rep.to_dict(), indent=2, ensure_ascii=False))
+        return 0
+    print(f"{rep.hand}: {rep.total} subsets of {rep.size} joints from {', '.join(hand.actuable)}")
+    print(f"  rigid when locked ({len(rep.rigid)}):")
+    for r in rep.rigid:
+        print(f"    {', '.join(r)}")
+    print(f"  not rigid ({len(rep.not_rigid)}):")
+    for d in rep.not_rigid:
+        extra = f": {d['description']}" if d["description"] and d["description"] != d["motion"] else ""
+        print(f"    {', '.join(d['joints'])}  ->  {d['uncontrollable_dof']} DOF left, {d['motion']}{extra}")
+    return 0
+
+
+# ----------------------------------------------------------------------------- check
+def cmd_check(args) -> int:
+    from handsearch.algebra.expr import parse
+    from handsearch.engine.check import check
+
+    hand = _hand(args.hand)
+    product = parse(args.motion, hand)
+    locked = hand.actuated if args.locked else ()
+    res = check(hand, product, seed=args.seed, locked=locked)
+    if args.json:
+        print(json.dumps(res.to_dict(), indent=2, ensure_ascii=False))
+        return 0
+    what = "uncontrollable motion (actuated joints locked)" if args.locked else "object motion"
+    print(f"{hand.name}: is the {what} near the reference equal to {res.motion}?")
+    print(f"  claimed dimension   {res.claimed_dim}   (numeric DOF {res.object_dof})")
+    print(f"  verdict             {_fmt_verdict(res.verdict)}")
+    print(f"  claim ⊆ motion set  {res.contained}")
+    print(f"  motion set ⊆ claim  {res.includes}")
+    print("  residuals (scaled units, per sample scale):")
+    print("    scale           " + "  ".join(f"{s:9.3g}" for s in res.scales))
+    print("    claim in motion " + "  ".join(f"{r:9.2e}" for r in res.residual_claim_in_motion))
+    print("    motion in claim " + "  ".join(f"{r:9.2e}" for r in res.residual_motion_in_claim))
+    return 0
+
+
+# ---------------------------------------------------------------------------- parser
+def add_parsers(sub) -> None:
+    """Register ``analyze``, ``actuators`` and ``check`` on an argparse sub-parsers object."""
+    a = sub.add_parser("analyze", help="object DOF, motion, uncontrollable motion of a hand file")
+    a.add_argument("hand", help="hand file (.yaml or .toml)")
+    a.add_argument("--json", action="store_true", help="machine-readable output")
+    a.add_argument("--derivation", action="store_true", help="print the reduction step by step")
+    a.add_argument("--format", choices=("text", "md", "latex"), default="text", help="derivation format")
+    a.add_argument("--graph", metavar="PNG", help="draw the graph of kinematic constraints to a PNG")
+    a.add_argument("--seed", type=int, default=0, help="seed of the generic-configuration samples")
+    a.add_argument("--samples", type=int, default=5, help="generic configurations sampled (default 5)")
+    a.set_defaults(func=cmd_analyze)
+
+    b = sub.add_parser("actuators", help="which K-subsets of joints make the hand rigid when locked")
+    b.add_argument("hand")
+    b.add_argument("--size", type=int, required=True, help="number of joints locked (K)")
+    b.add_argument("--json", action="store_true")
+    b.add_argument("--seed", type=int, default=0)
+    b.set_defaults(func=cmd_actuators)
+
+    c = sub.add_parser("check", help="test a claimed composition of the object's motion")
+    c.add_argument("hand")
+    c.add_argument("--motion", required=True, help="e.g. '{G(y)}·{R(C1, c1c2)}' or 'G(y)*R(C1,c1c2)'")
+    c.add_argument("--locked", action="store_true", help="test the uncontrollable motion (actuated joints locked)")
+    c.add_argument("--json", action="store_true")
+    c.add_argument("--seed", type=int, default=0)
+    c.set_defaults(func=cmd_check)

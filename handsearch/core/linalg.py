@@ -1,0 +1,92 @@
+"""Linear algebra of twists: numerical ranks, kernels, row bases, span tests.
+
+Ranks follow one rule everywhere (judge, screen, primitive tests): singular values below
+``RANK_TOL · max(1, σ_max)`` count as zero, in scaled units (twists' linear parts divided
+by the hand's length scale ``L``; see :mod:`handsearch.core.tolerances`).
+
+Examples
+--------
+>>> import numpy as np
+>>> A = np.array([[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
+>>> kernel(A).shape, row_basis(A).shape
+((3, 2), (1, 3))
+>>> batch_rank(np.stack([A, np.eye(2, 3)])).tolist()
+[1, 2]
+>>> xi = np.array([0, 0, 0, 0, 0, 40.0])   # a translation: normalised, not scaled
+>>> scaled_twist(xi, 20.0).tolist()
+[0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from handsearch.core.tolerances import RANK_TOL, ZERO_ROTATION
+
+__all__ = [
+    "batch_rank",
+    "kernel",
+    "overlap_dim",
+    "row_basis",
+    "scaled_rank",
+    "scaled_twist",
+    "tangent_contained",
+]
+
+
+def scaled_twist(xi: np.ndarray, L: float) -> np.ndarray:
+    """A twist in scaled units: linear part divided by ``L`` (a pure translation: normalised)."""
+    out = np.array(xi, dtype=float)
+    if np.linalg.norm(out[:3]) > ZERO_ROTATION:
+        out[3:] /= L
+    else:
+        out[3:] /= np.linalg.norm(out[3:])
+    return out
+
+
+def kernel(A: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (columns) of the null space of ``A``."""
+    n = A.shape[1]
+    if A.shape[0] == 0:
+        return np.eye(n)
+    _, s, Vt = np.linalg.svd(A, full_matrices=True)
+    rank = int(np.sum(s > RANK_TOL * max(1.0, s[0] if s.size else 0.0)))
+    return Vt[rank:].T
+
+
+def row_basis(M: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (rows) of the row space of ``M``."""
+    if M.size == 0:
+        return np.zeros((0, M.shape[1] if M.ndim == 2 else 6))
+    _, s, Vt = np.linalg.svd(M, full_matrices=False)
+    rank = int(np.sum(s > RANK_TOL * max(1.0, s[0])))
+    return Vt[:rank]
+
+
+def scaled_rank(M: np.ndarray, L: float) -> int:
+    """Rank of twist rows in palm units, linear parts scaled by ``L``."""
+    if M.size == 0:
+        return 0
+    S = np.array(M, dtype=float)
+    S[:, 3:] /= L
+    s = np.linalg.svd(S, compute_uv=False)
+    return int(np.sum(s > RANK_TOL * max(1.0, s[0])))
+
+
+def overlap_dim(a: np.ndarray, b: np.ndarray, L: float) -> int:
+    """``dim(span a ∩ span b)`` for twist rows in palm units, lengths scaled by ``L``."""
+    return scaled_rank(a, L) + scaled_rank(b, L) - scaled_rank(np.vstack([a, b]), L)
+
+
+def tangent_contained(p: np.ndarray, twists: np.ndarray, L: float) -> bool:
+    """Every row of ``p`` lies in the span of ``twists`` (palm units, scaled by ``L``)."""
+    return scaled_rank(np.vstack([twists, p]), L) == scaled_rank(twists, L)
+
+
+def batch_rank(M: np.ndarray) -> np.ndarray:
+    """Numerical ranks of stacked matrices (the ``RANK_TOL`` rule)."""
+    if M.shape[-1] == 0 or M.shape[-2] == 0:
+        return np.zeros(M.shape[:-2], np.int64)
+    s = np.linalg.svd(M, compute_uv=False)
+    tol = RANK_TOL * np.maximum(1.0, s[..., :1])
+    return (s > tol).sum(-1)

@@ -1,0 +1,404 @@
+"""The numeric engine (the judge): figures on the closure manifold, finite membership.
+
+Each limb (finger joints followed by its contact pair) is a product of exponentials
+``F_i(θ_i) = Π exp(ξ_j θ_j)`` of unit twists taken at the reference pose.  A
+configuration is ``(θ, g)`` with ``F_i(θ_i) = g`` for every limb, ``g`` the object's
+displacement from its reference pose (palm frame).  The closure manifold ``𝒞`` is the
+set of such configurations; the object's motion set is its image ``{g}``.
+
+Figures are taken at *generic* configurations: random steps along the tangent of 𝒞
+from the reference, projected back onto 𝒞 by Newton's method (minimal-norm steps).
+The reference pose is evaluated too, and reported as singular when its figures differ.
+
+All work is in scaled units: lengths are divided by the hand's length scale ``L``
+(largest distance between named points), so twists, residuals and tolerances are
+dimensionless; a residual of ``1e-9`` means ``1e-9·L``.
+
+Examples
+--------
+>>> from handsearch.model.handfile import load_hand
+>>> fig = figures(load_hand("search_spaces/hands/2F-2RR.yaml"))
+>>> fig.object_dof, fig.uncontrollable_dof, fig.idle_dof, fig.reference_singular
+(4, 1, 0, False)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from handsearch.core import linalg, screws
+from handsearch.core.tolerances import (
+    FINITE_TOL,
+    JUDGE_WALK,
+    MOVED_TOL,
+    NEWTON_TOL,
+    REG_RATIO,
+    REG_STEP,
+)
+from handsearch.errors import NumericError
+from handsearch.model.spec import HandSpec
+
+__all__ = [
+    "Config",
+    "Figures",
+    "Model",
+    "NumericFigures",
+    "build",
+    "closure_matrix",
+    "contains",
+    "figures",
+    "figures_at",
+    "fk",
+    "limb_jacobian",
+    "member_residual",
+    "project",
+    "reference_config",
+    "regular",
+    "sample_configs",
+    "walk",
+    "solve_limb",
+    "to_palm_twists",
+    "to_scaled_displacement",
+]
+
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Model:
+    """Scaled screw model of a hand (immutable)."""
+
+    hand: HandSpec
+    scale: float
+    limbs: tuple[np.ndarray, ...]  #: per limb (k_i, 6) scaled unit twists
+    names: tuple[str, ...]  #: variable names, limb by limb (joint then contact coordinates)
+    offsets: tuple[int, ...]  #: start of each limb in θ (len = n_limbs + 1)
+    is_joint: np.ndarray  #: bool mask over θ: True for joint coordinates
+    actuated: np.ndarray  #: indices of actuated coordinates in θ
+
+    @property
+    def n(self) -> int:
+        return self.offsets[-1]
+
+    def index(self, coordinate: str) -> int:
+        return self.names.index(coordinate)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Config:
+    """A configuration ``(θ, g)`` (scaled units)."""
+
+    theta: np.ndarray
+    g: np.ndarray
+    residual: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Figures:
+    """Dimensions at one configuration, and bases of the object's twists (palm units)."""
+
+    config_dof: int
+    object_dof: int
+    idle_dof: int
+    uncontrollable_dof: int
+    object_twists: np.ndarray = field(repr=False, compare=False)
+    uncontrollable_twists: np.ndarray = field(repr=False, compare=False)
+    locked: tuple[str, ...] = field(default=(), compare=False)
+
+    def key(self) -> tuple[int, int, int, int]:
+        return (self.config_dof, self.object_dof, self.idle_dof, self.uncontrollable_dof)
+
+
+@dataclass(frozen=True, slots=True)
+class NumericFigures:
+    """Generic figures (the answer) beside the reference pose's."""
+
+    generic: Figures
+    reference: Figures
+    samples: tuple[Figures, ...] = field(repr=False)
+    configs: tuple[Config, ...] = field(repr=False, compare=False)
+    moved: tuple[bool, ...] = field(default=(), repr=False, compare=False)  #: samples that left the reference
+    regular: tuple[bool, ...] = field(default=(), repr=False, compare=False)  #: samples at regular points of 𝒞
+
+    object_dof = property(lambda s: s.generic.object_dof)
+    config_dof = property(lambda s: s.generic.config_dof)
+    idle_dof = property(lambda s: s.generic.idle_dof)
+    uncontrollable_dof = property(lambda s: s.generic.uncontrollable_dof)
+
+    @property
+    def reference_singular(self) -> bool:
+        """The reference pose gives other figures than generic configurations near it."""
+        return self.reference.key() != self.generic.key()
+
+    @property
+    def samples_agree(self) -> bool:
+        return all(f.key() == self.generic.key() for f in self.samples)
+
+
+# ----------------------------------------------------------------------------- model
+
+
+def build(hand: HandSpec, locked=()) -> Model:
+    """Scaled screw model of ``hand``; ``locked`` joint coordinates are held at the reference.
+
+    Holding a coordinate at its reference value removes its twist from the limb, so the
+    model with ``locked = hand.actuated`` describes the motions left uncontrollable.
+    """
+    L = hand.length_scale()
+    locked = set(locked)
+    unknown = locked - set(hand.coordinates)
+    if unknown:
+        raise ValueError(f"cannot lock unknown joint coordinates {sorted(unknown)}")
+    limbs, names, offsets, mask = [], [], [0], []
+    for f in hand.fingers:
+        keep = [c not in locked for c in f.coordinates] + [True] * len(f.contact.coordinates)
+        tw = np.array([linalg.scaled_twist(x, L) for x, k in zip(f.limb_twists(), keep) if k]).reshape(-1, 6)
+        limbs.append(tw)
+        kept = [c for c in f.coordinates if c not in locked]
+        names += kept + list(f.contact.coordinates)
+        mask += [True] * len(kept) + [False] * len(f.contact.coordinates)
+        offsets.append(offsets[-1] + len(tw))
+    act = np.array([names.index(a) for a in hand.actuated if a not in locked], dtype=int)
+    return Model(hand, L, tuple(limbs), tuple(names), tuple(offsets), np.array(mask, bool), act)
+
+
+def fk(twists: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Product of exponentials ``Π exp(ξ_j θ_j)``."""
+    g = np.eye(4)
+    for xi, t in zip(twists, theta):
+        g = g @ screws.exp6(xi * t)
+    return g
+
+
+def limb_jacobian(twists: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Spatial Jacobian ``(6, k)`` of a limb and its end displacement."""
+    g = np.eye(4)
+    J = np.zeros((6, len(twists)))
+    for j, (xi, t) in enumerate(zip(twists, theta)):
+        J[:, j] = screws.adjoint(g) @ xi
+        g = g @ screws.exp6(xi * t)
+    return J, g
+
+
+def closure_matrix(model: Model, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
+    """Jacobian ``A`` (6m × (n+6)) of the closure equations and their residual ``r``.
+
+    Columns: θ, then the object's spatial twist δ.  Row block i: ``J_i dθ_i − δ``.
+    """
+    m = len(model.limbs)
+    A = np.zeros((6 * m, model.n + 6))
+    r = np.zeros(6 * m)
+    ginv = screws.inv(cfg.g)
+    for i, tw in enumerate(model.limbs):
+        a, b = model.offsets[i], model.offsets[i + 1]
+        J, gi = limb_jacobian(tw, cfg.theta[a:b])
+        A[6 * i : 6 * i + 6, a:b] = J
+        A[6 * i : 6 * i + 6, model.n :] = -np.eye(6)
+        r[6 * i : 6 * i + 6] = screws.log6(gi @ ginv)
+    return A, r
+
+
+def _step(model: Model, cfg: Config, dx: np.ndarray) -> Config:
+    theta = cfg.theta + dx[: model.n]
+    g = screws.exp6(dx[model.n :]) @ cfg.g
+    return Config(theta, g)
+
+
+def project(model: Model, cfg: Config, max_iter: int = 60) -> Config:
+    """Newton projection onto the closure manifold (minimal-norm corrections)."""
+    for _ in range(max_iter):
+        A, r = closure_matrix(model, cfg)
+        res = float(np.abs(r).max()) if r.size else 0.0
+        if res < NEWTON_TOL:
+            return Config(cfg.theta, cfg.g, res)
+        dx = -np.linalg.lstsq(A, r, rcond=None)[0]
+        cfg = _step(model, cfg, dx)
+    A, r = closure_matrix(model, cfg)
+    res = float(np.abs(r).max()) if r.size else 0.0
+    if res < 1e3 * NEWTON_TOL:
+        return Config(cfg.theta, cfg.g, res)
+    raise NumericError(f"{model.hand.source}: Newton did not reach the closure manifold (residual {res:.2e})")
+
+
+def reference_config(model: Model) -> Config:
+    return Config(np.zeros(model.n), np.eye(4), 0.0)
+
+
+
+
+
+
+def to_palm_twists(model: Model, tw: np.ndarray) -> np.ndarray:
+    """Scaled twists (rows) to palm units (linear parts times ``L``)."""
+    out = np.array(tw, dtype=float).reshape(-1, 6)
+    out[:, 3:] *= model.scale
+    return out
+
+
+def figures_at(model: Model, cfg: Config, locked=None) -> Figures:
+    """Dimensions at a configuration on 𝒞; ``locked`` coordinates (default: actuated) held."""
+    A, _ = closure_matrix(model, cfg)
+    K = linalg.kernel(A)
+    obj = linalg.row_basis(K[model.n :].T)
+    idx = model.actuated if locked is None else np.array([model.index(c) for c in locked], int)
+    lock_rows = np.zeros((len(idx), model.n + 6))
+    lock_rows[np.arange(len(idx)), idx] = 1.0
+    KL = linalg.kernel(np.vstack([A, lock_rows]))
+    unc = linalg.row_basis(KL[model.n :].T)
+    names = tuple(model.names[i] for i in idx)
+    return Figures(
+        config_dof=K.shape[1],
+        object_dof=obj.shape[0],
+        idle_dof=K.shape[1] - obj.shape[0],
+        uncontrollable_dof=unc.shape[0],
+        object_twists=to_palm_twists(model, obj),
+        uncontrollable_twists=to_palm_twists(model, unc),
+        locked=names,
+    )
+
+
+def walk(
+    model: Model, start: Config, rng: np.random.Generator, steps: int = JUDGE_WALK.steps,
+    step: float = JUDGE_WALK.step,
+) -> Config:
+    """A random walk on 𝒞: ``steps`` tangent steps of size ``step``, each projected back."""
+    cfg = start
+    for _ in range(steps):
+        A, _ = closure_matrix(model, cfg)
+        K = linalg.kernel(A)
+        if K.shape[1] == 0:
+            break
+        d = K @ rng.standard_normal(K.shape[1])
+        d *= step / max(np.linalg.norm(d), 1e-300)
+        for _shrink in range(6):
+            try:
+                cfg = project(model, _step(model, cfg, d))
+                break
+            except NumericError:
+                d = d / 2
+    return cfg
+
+
+def regular(model: Model, cfg: Config, t: float = REG_STEP) -> bool:
+    """Is ``cfg`` a regular point of 𝒞: is every direction of ``ker A`` realised?
+
+    At a singular point (where branches of 𝒞 meet, or 𝒞 is thinner than its tangent
+    space) some kernel directions do not extend to finite motion, and Newton's projection
+    of a small step ``t·k`` along them moves by ``O(t)`` instead of ``O(t²)``.  Newton is
+    drawn to such points, so a sample there would report a kernel larger than the
+    manifold's dimension.
+    """
+    A, _ = closure_matrix(model, cfg)
+    K = linalg.kernel(A)
+    for j in range(K.shape[1]):
+        for sign in (1.0, -1.0):
+            try:
+                moved = project(model, _step(model, cfg, sign * t * K[:, j]))
+            except NumericError:
+                return False
+            dtheta = moved.theta - cfg.theta - sign * t * K[: model.n, j]
+            if np.linalg.norm(dtheta) > REG_RATIO * t:
+                return False
+    return True
+
+
+def sample_configs(
+    model: Model, samples: int = 5, seed: int = 0, step: float = JUDGE_WALK.step,
+    walk_steps: int = JUDGE_WALK.steps, max_extra: int = JUDGE_WALK.extra,
+) -> tuple[Config, ...]:
+    """Generic configurations on 𝒞 near the reference (seeded random tangent walks).
+
+    A walk that ends at a singular point of 𝒞 (see :func:`regular`) walks on, up to
+    ``max_extra`` further steps, until it reaches a regular point.
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(samples):
+        cfg = walk(model, reference_config(model), rng, walk_steps, step)
+        for _extra in range(max_extra):
+            if regular(model, cfg):
+                break
+            cfg = walk(model, cfg, rng, 1, step)
+        out.append(cfg)
+    return tuple(out)
+
+
+def figures(hand: HandSpec, samples: int = 5, seed: int = 0, locked=None) -> NumericFigures:
+    """Generic figures of ``hand`` (the mode over sampled configurations) and the reference's."""
+    model = build(hand)
+    configs = sample_configs(model, samples, seed)
+    per = tuple(figures_at(model, c, locked) for c in configs)
+    ref = figures_at(model, reference_config(model), locked)
+    moved = tuple(bool(np.abs(c.theta).max(initial=0.0) > MOVED_TOL) for c in configs)
+    reg = tuple(regular(model, c) for c in configs)
+    # a sample whose walk could not leave the reference, or that sits on a singular locus
+    # of 𝒞 (its kernel is larger than the manifold), says nothing generic
+    pool = ([f for f, m, r in zip(per, moved, reg) if m and r]
+            or [f for f, m in zip(per, moved) if m] or list(per))
+    keys = [f.key() for f in pool]
+    best = max(set(keys), key=lambda k: (keys.count(k), k[1]))
+    generic = pool[keys.index(best)]
+    return NumericFigures(generic=generic, reference=ref, samples=per, configs=configs, moved=moved, regular=reg)
+
+
+# ------------------------------------------------------------------------ membership
+def solve_limb(
+    twists: np.ndarray, g: np.ndarray, theta0=None, max_iter: int = 200
+) -> tuple[np.ndarray, float]:
+    """Local inverse kinematics ``Π exp(ξ_j θ_j) = g`` by Levenberg–Marquardt.
+
+    Returns the parameters found and the residual ``|log(F(θ) g⁻¹)|`` (scaled units).
+    """
+    k = len(twists)
+    theta = np.zeros(k) if theta0 is None else np.array(theta0, dtype=float)
+    ginv = screws.inv(g)
+    if k == 0:
+        return theta, float(np.linalg.norm(screws.log6(ginv)))
+    lam = 1e-6
+    J, gi = limb_jacobian(twists, theta)
+    r = screws.log6(gi @ ginv)
+    cost = float(r @ r)
+    for _ in range(max_iter):
+        if cost < 1e-28:
+            break
+        H = J.T @ J
+        gvec = J.T @ r
+        dtheta = -np.linalg.solve(H + lam * (np.eye(k) + np.diag(np.diag(H))), gvec)
+        J2, gi2 = limb_jacobian(twists, theta + dtheta)
+        r2 = screws.log6(gi2 @ ginv)
+        c2 = float(r2 @ r2)
+        if c2 < cost:
+            theta, J, r, cost = theta + dtheta, J2, r2, c2
+            lam = max(lam / 10, 1e-12)
+            if np.linalg.norm(dtheta) < 1e-15:
+                break
+        else:
+            lam *= 10
+            if lam > 1e8:
+                break
+    return theta, float(np.sqrt(cost))
+
+
+def member_residual(model: Model, g: np.ndarray) -> float:
+    """Largest limb residual of reaching object displacement ``g`` (scaled units)."""
+    return max(solve_limb(tw, g)[1] for tw in model.limbs)
+
+
+def to_scaled_displacement(model: Model, g) -> np.ndarray:
+    out = np.array(g, dtype=float)
+    out[:3, 3] = out[:3, 3] / model.scale
+    return out
+
+
+def contains(hand: HandSpec, g, tol: float = FINITE_TOL) -> tuple[bool, float]:
+    """Finite membership: can the object reach displacement ``g`` (4x4, palm units)?
+
+    A local test near the reference (every limb solved from its reference pose).
+    """
+    model = build(hand)
+    res = member_residual(model, to_scaled_displacement(model, g))
+    return res < tol, res
+
+
+# --------------------------------------------------------------------------- reposing

@@ -1,0 +1,345 @@
+"""The hand-file schema: read hand files (YAML or TOML) into :class:`~handsearch.model.spec.HandSpec`.
+
+The schema is documented in ``search_spaces/README.md``.  Every rule broken raises a
+:class:`~handsearch.errors.SpecError` naming the file, the key path and the rule.
+Numbers are read exactly by :mod:`handsearch.model.reader`; :func:`dump_hand` writes a
+hand back so that it reads to the same values.
+
+Examples
+--------
+>>> text = '''
+... name: demo
+... fingers:
+...   - name: f1
+...     joints: [{name: A1, type: R, axis: y, point: [0, 0, 0]}]
+...     contact: {name: C1, point: [0, 0, "1/3"]}
+... '''
+>>> hand = loads(text, "demo.yaml")
+>>> hand.fingers[0].contact.point
+(Fraction(0, 1), Fraction(0, 1), Fraction(1, 3))
+>>> hand.actuated
+('A1',)
+>>> loads("fingers: []", "bad.yaml")
+Traceback (most recent call last):
+...
+handsearch.errors.SpecError: bad.yaml: fingers: must be a non-empty list of fingers, got []
+"""
+
+from __future__ import annotations
+
+import re
+from decimal import Decimal
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from handsearch.core.tolerances import GEOM_TOL
+from handsearch.errors import SpecError
+from handsearch.model.reader import (
+    AXES,
+    DecimalText,
+    check_keys,
+    parse_axis,
+    parse_number,
+    parse_text,
+    parse_vector,
+    read_mapping,
+    show,
+)
+from handsearch.model.spec import (
+    ACTUABLE_TYPES,
+    Contact,
+    ContactType,
+    Finger,
+    HandSpec,
+    Joint,
+    JointType,
+    Num,
+    Vec,
+    as_float,
+)
+
+__all__ = ["NAME_RE", "dump_hand", "hand_from_mapping", "hand_to_dict", "load_hand", "loads"]
+
+NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+RESERVED = {"x", "y", "z", "O", "I", "D"}
+
+
+# --------------------------------------------------------------------------- reading
+
+
+
+
+
+
+
+
+
+
+
+
+
+
+
+
+
+
+
+
+
+
+def _name(v: Any, source: str, key: str) -> str:
+    if not isinstance(v, str) or isinstance(v, DecimalText) or not NAME_RE.match(v):
+        raise SpecError(
+            source, key, f"must be a name of letters, digits and '_' not starting with a digit, got {show(v)}"
+        )
+    if v in RESERVED:
+        raise SpecError(source, key, f"'{v}' is reserved (x, y, z, O, I, D name axes, the object point and groups)")
+    return v
+
+
+def _parallel(a: Vec, b: Vec) -> bool:
+    fa, fb = as_float(a), as_float(b)
+    c = np.linalg.norm(np.cross(fa, fb))
+    return c <= GEOM_TOL * np.linalg.norm(fa) * np.linalg.norm(fb)
+
+
+JOINT_KEYS = {
+    JointType.R: ({"axis", "point"}, set()),
+    JointType.P: ({"axis"}, {"point"}),
+    JointType.H: ({"axis", "point", "pitch"}, set()),
+    JointType.C: ({"axis", "point"}, set()),
+    JointType.U: ({"axes", "point"}, set()),
+    JointType.S: ({"point"}, set()),
+}
+
+
+def _joint(d: Any, source: str, key: str) -> Joint:
+    if not isinstance(d, dict):
+        raise SpecError(source, key, f"must be a mapping with name, type, ..., got {show(d)}")
+    if "type" not in d:
+        raise SpecError(source, f"{key}.type", "is required (one of R, P, H, C, U, S)")
+    try:
+        jt = JointType(str(d["type"]).strip())
+    except ValueError:
+        raise SpecError(
+            source, f"{key}.type", f"must be one of R, P, H, C, U, S, got {show(d['type'])}"
+        ) from None
+    req, opt = JOINT_KEYS[jt]
+    check_keys(d, req | opt | {"name", "type"}, source, key, req | {"name"})
+    name = _name(d["name"], source, f"{key}.name")
+    axes: tuple[Vec, ...] = ()
+    if "axis" in d:
+        axes = (parse_axis(d["axis"], source, f"{key}.axis"),)
+    if jt is JointType.U:
+        a = d["axes"]
+        if not isinstance(a, list) or len(a) != 2:
+            raise SpecError(source, f"{key}.axes", f"must be a list of 2 axes, got {show(a)}")
+        axes = tuple(parse_axis(x, source, f"{key}.axes[{i}]") for i, x in enumerate(a))
+        if _parallel(*axes):
+            raise SpecError(
+                source, f"{key}.axes", f"the two axes of a U joint must not be parallel, got {show(a)}"
+            )
+    point = parse_vector(d["point"], source, f"{key}.point") if "point" in d else None
+    pitch: Num = 0
+    if jt is JointType.H:
+        pitch = parse_number(d["pitch"], source, f"{key}.pitch")
+        if pitch == 0:
+            raise SpecError(source, f"{key}.pitch", "must be non-zero (a helical pair of pitch 0 is type R)")
+    return Joint(name=name, type=jt, axes=axes, point=point, pitch=pitch)
+
+
+def _contact(d: Any, source: str, key: str) -> Contact:
+    check_keys(d, {"name", "type", "point", "normal"}, source, key, {"name", "point"})
+    name = _name(d["name"], source, f"{key}.name")
+    try:
+        ct = ContactType(str(d.get("type", "point")).strip())
+    except ValueError:
+        raise SpecError(
+            source, f"{key}.type", f"must be one of point, rigid, sliding, soft, got {show(d['type'])}"
+        ) from None
+    point = parse_vector(d["point"], source, f"{key}.point")
+    normal = None
+    if ct in (ContactType.SLIDING, ContactType.SOFT):
+        if "normal" not in d:
+            raise SpecError(source, f"{key}.normal", f"is required for a {ct.value} contact")
+        normal = parse_axis(d["normal"], source, f"{key}.normal")
+    elif "normal" in d:
+        normal = parse_axis(d["normal"], source, f"{key}.normal")
+    return Contact(name=name, type=ct, point=point, normal=normal)
+
+
+def hand_from_mapping(data: dict[str, Any], source: str, default_name: str = "hand") -> HandSpec:
+    """Validate a parsed hand mapping and build the spec."""
+    check_keys(data, {"name", "units", "object", "fingers", "actuated", "description"}, source, "", {"fingers"})
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not name.strip():
+        raise SpecError(source, "name", f"must be a non-empty string, got {show(name)}")
+    units = data.get("units", "mm")
+    if not isinstance(units, str):
+        raise SpecError(source, "units", f"must be a string such as mm, got {show(units)}")
+    fingers_raw = data["fingers"]
+    if not isinstance(fingers_raw, list) or not fingers_raw:
+        raise SpecError(source, "fingers", f"must be a non-empty list of fingers, got {show(fingers_raw)}")
+    seen: dict[str, str] = {}
+
+    def claim(n: str, key: str) -> None:
+        if n in seen:
+            raise SpecError(source, key, f"duplicate name '{n}' (already used at {seen[n]})")
+        seen[n] = key
+
+    fingers = []
+    for i, fd in enumerate(fingers_raw):
+        key = f"fingers[{i}]"
+        check_keys(fd, {"name", "joints", "contact"}, source, key, {"contact"})
+        fname = _name(fd.get("name", f"f{i + 1}"), source, f"{key}.name")
+        claim(fname, f"{key}.name")
+        jr = fd.get("joints", [])
+        if not isinstance(jr, list):
+            raise SpecError(source, f"{key}.joints", f"must be a list of joints, got {show(jr)}")
+        joints = []
+        for k, jd in enumerate(jr):
+            j = _joint(jd, source, f"{key}.joints[{k}]")
+            claim(j.name, f"{key}.joints[{k}].name")
+            joints.append(j)
+        c = _contact(fd["contact"], source, f"{key}.contact")
+        claim(c.name, f"{key}.contact.name")
+        fingers.append(Finger(name=fname, joints=tuple(joints), contact=c))
+
+    joints_by_name = {j.name: j for f in fingers for j in f.joints}
+    coord_names = {c for f in fingers for c in f.coordinates}
+    if "actuated" in data:
+        ar = data["actuated"]
+        if not isinstance(ar, list):
+            raise SpecError(source, "actuated", f"must be a list of joint names, got {show(ar)}")
+        actuated: list[str] = []
+        for i, a in enumerate(ar):
+            k = f"actuated[{i}]"
+            if not isinstance(a, str):
+                raise SpecError(source, k, f"must be a joint name, got {show(a)}")
+            if a in joints_by_name:
+                new = list(joints_by_name[a].coordinates)
+            elif a in coord_names:
+                new = [a]
+            else:
+                raise SpecError(source, k, f"unknown joint '{a}' (known: {', '.join(sorted(joints_by_name))})")
+            for c in new:
+                if c in actuated:
+                    raise SpecError(source, k, f"joint coordinate '{c}' is listed twice")
+                actuated.append(c)
+    else:
+        actuated = [c for f in fingers for j in f.joints if j.type in ACTUABLE_TYPES for c in j.coordinates]
+
+    obj = data.get("object", {})
+    if not isinstance(obj, dict):
+        raise SpecError(source, "object", f"must be a mapping such as {{reference: [0, 0, 60]}}, got {show(obj)}")
+    check_keys(obj, {"reference"}, source, "object")
+    if "reference" in obj:
+        reference = parse_vector(obj["reference"], source, "object.reference")
+    else:
+        pts = [f.contact.point for f in fingers]
+        reference = tuple(sum((p[i] for p in pts), Fraction(0)) / len(pts) for i in range(3))
+    for fi, f in enumerate(fingers):
+        for k, j in enumerate(f.joints):
+            if j.type is not JointType.P and j.point is None:
+                raise SpecError(source, f"fingers[{fi}].joints[{k}].point", "is required")
+    return HandSpec(
+        name=name.strip(),
+        fingers=tuple(fingers),
+        actuated=tuple(actuated),
+        reference=reference,  # type: ignore[arg-type]
+        units=units,
+        source=source,
+    )
+
+
+def load_hand(path: str | Path) -> HandSpec:
+    """Load and validate a hand file (``.yaml``, ``.yml`` or ``.toml``)."""
+    data = read_mapping(path)
+    return hand_from_mapping(data, str(path), default_name=Path(path).stem)
+
+
+def loads(text: str, source: str = "<string>", toml: bool = False) -> HandSpec:
+    """Load a hand from text (YAML unless ``toml``)."""
+    return hand_from_mapping(parse_text(text, source, toml=toml), source, default_name="hand")
+
+
+# --------------------------------------------------------------------------- writing
+def _num_out(x: Num):
+    if isinstance(x, Fraction):
+        return int(x) if x.denominator == 1 else (str(x) if len(str(float(x))) > 12 else float(x))
+    return float(x)
+
+
+def _exact_out(x: Num):
+    """Write a number so it reads back to the same value (fractions as strings)."""
+    if isinstance(x, Fraction):
+        if x.denominator == 1:
+            return int(x)
+        d = Decimal(x.numerator) / Decimal(x.denominator)
+        if Fraction(d) == x:
+            return float(d) if Fraction(float(d)) == x else str(x)
+        return str(x)
+    return float(x)
+
+
+def _vec_out(v: Vec) -> list:
+    return [_exact_out(c) for c in v]
+
+
+def _axis_out(v: Vec):
+    for k, a in AXES.items():
+        if tuple(Fraction(c) for c in a) == tuple(v):
+            return k
+    return _vec_out(v)
+
+
+def hand_to_dict(hand: HandSpec) -> dict[str, Any]:
+    """The hand as a plain mapping in the file schema (round-trips through :func:`loads`)."""
+    fingers = []
+    for f in hand.fingers:
+        joints = []
+        for j in f.joints:
+            d: dict[str, Any] = {"name": j.name, "type": j.type.value}
+            if j.type is JointType.U:
+                d["axes"] = [_axis_out(a) for a in j.axes]
+            elif j.axes:
+                d["axis"] = _axis_out(j.axes[0])
+            if j.point is not None:
+                d["point"] = _vec_out(j.point)
+            if j.type is JointType.H:
+                d["pitch"] = _exact_out(j.pitch)
+            joints.append(d)
+        c: dict[str, Any] = {"name": f.contact.name, "type": f.contact.type.value, "point": _vec_out(f.contact.point)}
+        if f.contact.normal is not None:
+            c["normal"] = _axis_out(f.contact.normal)
+        fingers.append({"name": f.name, "joints": joints, "contact": c})
+    return {
+        "name": hand.name,
+        "units": hand.units,
+        "object": {"reference": _vec_out(hand.reference)},
+        "fingers": fingers,
+        "actuated": list(hand.actuated),
+    }
+
+
+class _FlowListDumper(yaml.SafeDumper):
+    pass
+
+
+def _repr_list(dumper, data):
+    flow = all(not isinstance(x, (list, dict)) for x in data)
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
+
+
+_FlowListDumper.add_representer(list, _repr_list)
+
+
+def dump_hand(hand: HandSpec, header: str = "") -> str:
+    """YAML text of a hand file; ``header`` lines are written as comments."""
+    body = yaml.dump(hand_to_dict(hand), Dumper=_FlowListDumper, sort_keys=False, allow_unicode=True)
+    head = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines())
+    return head + body

@@ -1,0 +1,258 @@
+"""Immutable description of a hand: palm, serial fingers, fingertip contacts.
+
+A :class:`HandSpec` is the *model* (in Pinocchio's model/data split): it never
+changes, and every analysis returns new result objects.  Geometry is kept exact
+where the file gave it exactly (``fractions.Fraction``) and as ``float``
+otherwise; all points and axes are in the palm frame at the reference pose.
+
+Examples
+--------
+>>> from fractions import Fraction as F
+>>> j = Joint("A1", JointType.R, axes=((F(0), F(1), F(0)),), point=(F(-30), F(0), F(0)))
+>>> j.coordinates
+('A1',)
+>>> u = Joint("U1", JointType.U, axes=((0, 0, 1), (1, 0, 0)), point=(0, 0, 0))
+>>> u.coordinates
+('U1.1', 'U1.2')
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+
+from handsearch.core import geom, screws
+from handsearch.core.tolerances import GEOM_TOL
+
+__all__ = [
+    "ACTUABLE_TYPES",
+    "Contact",
+    "ContactType",
+    "Finger",
+    "HandSpec",
+    "Joint",
+    "JointType",
+    "Num",
+    "Vec",
+]
+
+Num = Fraction | float
+Vec = tuple[Num, Num, Num]
+
+
+class JointType(enum.Enum):
+    """Lower kinematic pairs a finger can be made of."""
+
+    R = "R"  #: revolute: axis, point
+    P = "P"  #: prismatic: axis
+    H = "H"  #: helical: axis, point, pitch (length per radian)
+    C = "C"  #: cylindrical: axis, point (rotation and translation along it)
+    U = "U"  #: universal: two axes meeting at a point (palm-side axis first)
+    S = "S"  #: spherical: point
+
+    @property
+    def dof(self) -> int:
+        return {"R": 1, "P": 1, "H": 1, "C": 2, "U": 2, "S": 3}[self.value]
+
+
+#: joint types whose coordinates are actuated by default and may be listed by ``actuators``
+ACTUABLE_TYPES = frozenset({JointType.R, JointType.P, JointType.H, JointType.U})
+
+
+class ContactType(enum.Enum):
+    """Kinematic model of a fingertip contact: the motion of the object relative to the tip."""
+
+    POINT = "point"  #: point contact with friction: spherical pair, 3 rotations
+    RIGID = "rigid"  #: welded: no relative motion
+    SLIDING = "sliding"  #: frictionless point: 2 tangent translations, then 3 rotations
+    SOFT = "soft"  #: soft finger: 2 rotations about tangent axes, no spin about the normal
+
+    @property
+    def dof(self) -> int:
+        return {"point": 3, "rigid": 0, "sliding": 5, "soft": 2}[self.value]
+
+
+def as_float(v) -> np.ndarray:
+    """Float array of an exact or float vector."""
+    return np.array([float(x) for x in v], dtype=float)
+
+
+@dataclass(frozen=True, slots=True)
+class Joint:
+    """One lower pair of a finger, in the palm frame at the reference pose.
+
+    ``axes`` holds one axis for R, P, H, C, two for U (palm side first) and none for S.
+    ``point`` is on the axis (R, H, C), at the meeting point (U) or the centre (S);
+    it is optional for P.
+    """
+
+    name: str
+    type: JointType
+    axes: tuple[Vec, ...] = ()
+    point: Vec | None = None
+    pitch: Num = 0
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """Names of the joint's 1-DOF coordinates: ``A1`` or ``U1.1, U1.2`` (C: rotation, slide)."""
+        n = self.type.dof
+        return (self.name,) if n == 1 else tuple(f"{self.name}.{i + 1}" for i in range(n))
+
+    def twists(self) -> np.ndarray:
+        """Unit twists ``(k, 6)`` of the joint's coordinates at the reference pose."""
+        t = self.type
+        if t is JointType.R:
+            return screws.rotation_twist(as_float(self.axes[0]), as_float(self.point))[None]
+        if t is JointType.P:
+            return screws.translation_twist(as_float(self.axes[0]))[None]
+        if t is JointType.H:
+            return screws.screw_twist(
+                as_float(self.axes[0]), as_float(self.point), float(self.pitch)
+            )[None]
+        if t is JointType.C:
+            a = as_float(self.axes[0])
+            return np.stack(
+                [screws.rotation_twist(a, as_float(self.point)), screws.translation_twist(a)]
+            )
+        if t is JointType.U:
+            p = as_float(self.point)
+            return np.stack([screws.rotation_twist(as_float(a), p) for a in self.axes])
+        p = as_float(self.point)
+        return np.stack([screws.rotation_twist(e, p) for e in np.eye(3)])
+
+
+@dataclass(frozen=True, slots=True)
+class Contact:
+    """Fingertip contact: the pair between the last finger link and the object."""
+
+    name: str
+    type: ContactType
+    point: Vec
+    normal: Vec | None = None
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        return tuple(f"{self.name}.{i + 1}" for i in range(self.type.dof))
+
+    def twists(self) -> np.ndarray:
+        """Unit twists ``(k, 6)`` of the object's motion relative to the fingertip."""
+        p = as_float(self.point)
+        t = self.type
+        if t is ContactType.RIGID:
+            return np.zeros((0, 6))
+        if t is ContactType.POINT:
+            return np.stack([screws.rotation_twist(e, p) for e in np.eye(3)])
+        n = as_float(self.normal)
+        t1, t2 = geom.normal_plane_basis_float(n)
+        if t is ContactType.SOFT:
+            return np.stack([screws.rotation_twist(t1, p), screws.rotation_twist(t2, p)])
+        # translations first: the contact point slides in the fingertip's tangent plane, then
+        # the object turns about it -- the set {T2(n)}·{S(C)} = {g : g(C) ∈ C + plane}
+        rot = [screws.rotation_twist(e, p) for e in np.eye(3)]
+        return np.stack([screws.translation_twist(t1), screws.translation_twist(t2)] + rot)
+
+
+@dataclass(frozen=True, slots=True)
+class Finger:
+    """A serial chain from the palm to a fingertip contact."""
+
+    name: str
+    joints: tuple[Joint, ...]
+    contact: Contact
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        return tuple(c for j in self.joints for c in j.coordinates)
+
+    def joint_twists(self) -> np.ndarray:
+        if not self.joints:
+            return np.zeros((0, 6))
+        return np.concatenate([j.twists() for j in self.joints])
+
+    def limb_twists(self) -> np.ndarray:
+        """Joint twists followed by contact twists: the whole limb, palm to object."""
+        return np.concatenate([self.joint_twists(), self.contact.twists()])
+
+
+@dataclass(frozen=True, slots=True)
+class HandSpec:
+    """A hand: fingers (serial limbs) closing on one object, and its actuated coordinates.
+
+    ``actuated`` lists joint *coordinates* (``A1``, ``U1.1`` ...), already resolved from
+    the file's names.  ``reference`` is the object point O used by motion primitives.
+    """
+
+    name: str
+    fingers: tuple[Finger, ...]
+    actuated: tuple[str, ...]
+    reference: Vec
+    units: str = "mm"
+    source: str = field(default="<memory>", compare=False)
+
+    # -- names ---------------------------------------------------------------------------
+    @property
+    def joints(self) -> tuple[Joint, ...]:
+        return tuple(j for f in self.fingers for j in f.joints)
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """Every joint coordinate of the hand, finger by finger (contacts excluded)."""
+        return tuple(c for f in self.fingers for c in f.coordinates)
+
+    @property
+    def actuable(self) -> tuple[str, ...]:
+        """The 1-DOF joints an actuator can drive: R, P, H and each rotation of a U."""
+        return tuple(c for j in self.joints if j.type in ACTUABLE_TYPES for c in j.coordinates)
+
+    def points(self) -> dict[str, Vec]:
+        """Named points usable in motion expressions: joints, contacts and ``O``."""
+        out: dict[str, Vec] = {}
+        for f in self.fingers:
+            for j in f.joints:
+                if j.point is not None:
+                    out[j.name] = j.point
+            out[f.contact.name] = f.contact.point
+        out.setdefault("O", self.reference)
+        return out
+
+    def length_scale(self) -> float:
+        """Characteristic length: the largest distance between named points (≥ GEOM_TOL)."""
+        pts = np.array([as_float(p) for p in self.points().values()])
+        if len(pts) < 2:
+            return 1.0
+        d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1).max()
+        return float(d) if d > GEOM_TOL else 1.0
+
+    def subhand(self, finger_names) -> HandSpec:
+        """The hand restricted to some fingers (used to check intermediate reductions)."""
+        keep = tuple(f for f in self.fingers if f.name in set(finger_names))
+        coords = {c for f in keep for c in f.coordinates}
+        return HandSpec(
+            name=f"{self.name}[{','.join(f.name for f in keep)}]",
+            fingers=keep,
+            actuated=tuple(a for a in self.actuated if a in coords),
+            reference=self.reference,
+            units=self.units,
+            source=self.source,
+        )
+
+    def cgk_mobility(self) -> int:
+        """Chebychev–Grübler–Kutzbach count ``6(n − 1 − j) + Σf`` of the closed chain.
+
+        Bodies: palm, one link per finger joint, the object.  Joints: every finger
+        joint and every contact (a rigid contact welds the last link to the object,
+        which removes one body and one joint).
+        """
+        n = 2  # palm and object
+        j = 0
+        f = 0
+        for fg in self.fingers:
+            n += len(fg.joints)
+            j += len(fg.joints)
+            f += sum(jt.type.dof for jt in fg.joints)
+            j += 1
+            f += fg.contact.type.dof
+        return 6 * (n - 1 - j) + f

@@ -1,0 +1,202 @@
+"""Scores of layouts: screen rows, the full analysis of the top, feasibility and ranking.
+
+A row's columns are documented in ``results/README.md``.  Ranking is a stable sort:
+feasible rows first, then the space's ``rank_by`` criteria in order, then the layout
+key (so ties are broken the same way on every run and for any number of jobs).
+
+Examples
+--------
+>>> import pandas as pd
+>>> from handsearch.search.space import Constraints, RankKey
+>>> df = pd.DataFrame({"key": ["b", "a", "c"], "object_dof": [4, 4, 5], "n_actuators": [4, 4, 8],
+...                    "uncontrollable_dof": [0, 0, 1], "primitives_met": [1, 1, 0],
+...                    "required_missing": ["", "", ""], "reference_singular": [False] * 3,
+...                    "controllable_dof": [4, 4, 4], "idle_dof": [0, 0, 0], "n_joints": [4, 4, 6]})
+>>> out = rank(df, (RankKey("object_dof", True),), Constraints(max_actuators=6))
+>>> out[["rank", "key", "feasible"]].values.tolist()
+[[1, 'a', True], [2, 'b', True], [3, 'c', False]]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from handsearch.engine import numeric
+from handsearch.search import generate
+from handsearch.search import primitives as prim
+from handsearch.search.generate import Catalog
+from handsearch.search.screen import ScreenResult
+from handsearch.search.space import Constraints, RankKey, Space
+
+__all__ = [
+    "COLUMNS",
+    "screen_table",
+    "feasibility",
+    "rank",
+    "full_scores",
+    "round_sig",
+]
+
+#: column order of ranked tables (p_<primitive> columns follow ``primitives``)
+COLUMNS = (
+    "rank", "key", "feasible", "violations", "stage",
+    "object_dof", "controllable_dof", "uncontrollable_dof", "idle_dof", "cgk_mobility",
+    "n_fingers", "n_joints", "n_actuators", "primitives_met", "primitives", "required_missing",
+    "reference_singular", "dexterity",
+    "ref_object_dof", "ref_uncontrollable_dof", "ref_idle_dof", "converged",
+    "motion", "motion_verdict", "uncontrollable_motion",
+    "topologies", "actuated", "choices",
+)
+DEX_DIGITS = 6
+
+
+def round_sig(x: np.ndarray, digits: int = DEX_DIGITS) -> np.ndarray:
+    """Round to ``digits`` significant digits (stable text in the CSV)."""
+    x = np.asarray(x, dtype=float)
+    out = np.zeros_like(x)
+    nz = x != 0
+    mag = np.floor(np.log10(np.abs(x[nz])))
+    f = 10.0 ** (digits - 1 - mag)
+    out[nz] = np.round(x[nz] * f) / f
+    return out
+
+
+def screen_table(cat: Catalog, L: np.ndarray, res: ScreenResult) -> pd.DataFrame:
+    """One row per screened layout (``stage = 'screen'``)."""
+    L = np.asarray(L)
+    B, m = L.shape if L.size else (0, 0)
+    names = [p.name for p in cat.space.primitives]
+    keys = [generate.layout_key(cat, row) for row in L]
+    tops = ["|".join(cat.designs[c].topology for c in row) for row in L]
+    acts = [" ".join(res.actuated_names(cat, L, b)) for b in range(B)]
+    pm = res.primitives
+    prim_txt = [";".join(n for n, on in zip(names, row) if on) for row in pm]
+    req = cat.space.constraints.required_primitives
+    missing = [";".join(r for r in req if r not in set(t.split(";"))) for t in prim_txt]
+    df = pd.DataFrame({
+        "key": keys,
+        "stage": "screen",
+        "object_dof": res.object_dof.astype(int),
+        "controllable_dof": res.controllable_dof.astype(int),
+        "uncontrollable_dof": res.uncontrollable_dof.astype(int),
+        "idle_dof": res.idle_dof.astype(int),
+        "cgk_mobility": (6 * (1 - m) + res.n_coordinates).astype(int),
+        "n_fingers": np.full(B, m, int),
+        "n_joints": res.n_joints.astype(int),
+        "n_actuators": res.actuated.sum(1).astype(int),
+        "primitives_met": pm.sum(1).astype(int),
+        "primitives": prim_txt,
+        "required_missing": missing,
+        "reference_singular": res.reference_singular.astype(bool),
+        "dexterity": round_sig(res.dexterity),
+        "ref_object_dof": res.ref_object_dof.astype(int),
+        "ref_uncontrollable_dof": res.ref_uncontrollable_dof.astype(int),
+        "ref_idle_dof": res.ref_idle_dof.astype(int),
+        "converged": res.converged.astype(bool),
+        "motion": "",
+        "motion_verdict": "",
+        "uncontrollable_motion": "",
+        "topologies": tops,
+        "actuated": acts,
+        "choices": [" ".join(str(int(c)) for c in row) for row in L],
+    })
+    for k, n in enumerate(names):
+        df[f"p_{n}"] = pm[:, k].astype(bool)
+    return df
+
+
+def feasibility(df: pd.DataFrame, c: Constraints) -> tuple[pd.Series, pd.Series]:
+    """Per row: feasible, and the violated constraints (``;``-joined, empty if none)."""
+    checks = [
+        ("max_actuators", "n_actuators", "le"),
+        ("max_joints", "n_joints", "le"),
+        ("min_object_dof", "object_dof", "ge"),
+        ("min_controllable_dof", "controllable_dof", "ge"),
+        ("max_uncontrollable_dof", "uncontrollable_dof", "le"),
+        ("max_idle_dof", "idle_dof", "le"),
+        ("min_primitives_met", "primitives_met", "ge"),
+    ]
+    viol = pd.Series([""] * len(df), index=df.index, dtype=object)
+
+    def add(mask, text):
+        nonlocal viol
+        viol = viol.where(~mask, viol.where(viol == "", viol + ";") + text)
+
+    for name, col, op in checks:
+        bound = getattr(c, name)
+        if bound is None:
+            continue
+        bad = df[col] > bound if op == "le" else df[col] < bound
+        add(bad, name)
+    if c.required_primitives:
+        add(df["required_missing"] != "", "required_primitives")
+    if not c.allow_reference_singular:
+        add(df["reference_singular"].astype(bool), "allow_reference_singular")
+    return viol == "", viol
+
+
+def rank(df: pd.DataFrame, rank_by: tuple[RankKey, ...], constraints: Constraints) -> pd.DataFrame:
+    """Rows sorted best first (feasible first, then ``rank_by``, then key), with ``rank``."""
+    feas, viol = feasibility(df, constraints)
+    out = df.assign(feasible=feas.values, violations=viol.values)
+    cols = ["feasible"] + [k.column for k in rank_by] + ["key"]
+    asc = [False] + [not k.descending for k in rank_by] + [True]
+    out = out.sort_values(cols, ascending=asc, kind="mergesort").reset_index(drop=True)
+    out.insert(0, "rank", np.arange(1, len(out) + 1))
+    extra = [c for c in out.columns if c not in COLUMNS]
+    return out[[c for c in COLUMNS if c in out.columns] + extra]
+
+
+def full_scores(cat: Catalog, row: pd.Series, seed: int = 0, analyse: bool = True) -> dict:
+    """The judge's scores of one ranked layout: numeric figures and finite primitive checks.
+
+    With ``analyse`` (the final top-K) also :func:`handsearch.analysis.analyze.analyze`: the
+    motion's composition, its verdict and the derivation (``stage = 'full'``); without it
+    (the refinement of the ranking) only the figures and primitives (``stage = 'verified'``),
+    which are the same numbers the full stage gives.  Returns the columns it replaces plus
+    ``primitive_results`` (and ``analysis``, the JSON of ``analyze``).
+    """
+    choices = [int(c) for c in str(row["choices"]).split()]
+    actuated = tuple(str(row["actuated"]).split())
+    hand = generate.build_hand(cat, choices, actuated=actuated)
+    fig = numeric.figures(hand, seed=seed)
+    space: Space = cat.space
+    pres = [prim.meets(hand, p, fig=fig, seed=seed) for p in space.primitives]
+    met = [r.name for r in pres if r.met]
+    req = space.constraints.required_primitives
+    g, ref = fig.generic, fig.reference
+    out = {
+        "stage": "full" if analyse else "verified",
+        "object_dof": int(g.object_dof),
+        "uncontrollable_dof": int(g.uncontrollable_dof),
+        "controllable_dof": int(g.object_dof - g.uncontrollable_dof),
+        "idle_dof": int(g.idle_dof),
+        "cgk_mobility": int(hand.cgk_mobility()),
+        "reference_singular": bool(fig.reference_singular),
+        "ref_object_dof": int(ref.object_dof),
+        "ref_uncontrollable_dof": int(ref.uncontrollable_dof),
+        "ref_idle_dof": int(ref.idle_dof),
+        "primitives_met": len(met),
+        "primitives": ";".join(met),
+        "required_missing": ";".join(r for r in req if r not in met),
+    }
+    for r in pres:
+        out[f"p_{r.name}"] = bool(r.met)
+    if analyse:
+        from handsearch.analysis.analyze import analyze
+
+        res = analyze(hand, seed=seed, figures=fig)
+        d = res.to_dict()
+        out.update(
+            motion=str(res.motion),
+            motion_verdict=str(res.motion_verdict),
+            uncontrollable_motion=str(res.uncontrollable_motion),
+            analysis=d,
+        )
+    out["primitive_results"] = [
+        {"name": r.name, "motion": r.motion, "met": r.met, "contained": r.contained,
+         "uncontrollable_overlap": r.uncontrollable_overlap}
+        for r in pres
+    ]
+    return out

@@ -1,0 +1,482 @@
+"""The batched fast screen: figures of many layouts in a few numpy calls.
+
+Every layout of a batch is padded to the same shape -- ``m`` limbs of ``KC`` columns
+(joint coordinates, then contact coordinates, zero twists as padding) -- and stacked:
+
+* ``J`` ``(B, m, KC, 6)``: each limb's spatial Jacobian (rows are twists, scaled units:
+  lengths divided by the layout's length scale ``L``, as :func:`handsearch.engine.numeric.build`);
+* ``A`` ``(B, 6m, m·KC + 6)``: the closure matrix ``[blockdiag(Jᵢᵀ) | −I …]``.
+
+Zero columns change no rank, so with ``ρ`` the rank (singular values above
+``RANK_TOL · max(1, σ₁)``, as the numeric engine) and ``n`` the real coordinates:
+
+* object DOF ``= 6 + Σᵢ ρ(Jᵢ) − ρ(A)`` (the dimension of ``∩ᵢ span Jᵢ``),
+* configuration DOF ``= n + 6 − ρ(A)``, idle DOF ``= n − Σᵢ ρ(Jᵢ)``,
+* uncontrollable DOF: the same object-DOF formula with the actuated columns zeroed.
+
+**Generic configurations** are reached in the batch as the numeric engine does one
+sample: a seeded random step of length ``step`` along the kernel of ``A`` (padding
+removed), projected back onto the closure manifold by batched Newton iterations
+(batched ``exp``/``log`` of twists, products of exponentials, ``pinv``), ``walk`` times.
+Figures there are the screen's answer; the reference's are kept beside them and
+``reference_singular`` says where they differ.  Rows whose Newton projection did not
+converge keep the reference figures and are flagged ``converged = False``.
+
+**Dexterity** is the inverse condition number ``σ_min⁺ / σ_max`` of the closure
+(hand–object) Jacobian ``A`` at the reference pose, scaled units: 1 is isotropic, values
+near 0 mean the reference is close to a singularity.
+
+Examples
+--------
+>>> from handsearch.search.space import loads
+>>> from handsearch.search import generate
+>>> sp = loads('''
+... name: s
+... fingers: 2
+... palm: {bases: {pattern: opposed, radius: 30}}
+... finger: {topologies: [RR], axes: [tangential], length: 40, contact: {radius: 15, height: 60}}
+... ''')
+>>> cat = generate.catalog(sp)
+>>> L = generate.chunk_layouts(cat, generate.chunks(cat)[0])
+>>> r = screen(cat, L)
+>>> r.object_dof.tolist(), r.uncontrollable_dof.tolist(), r.reference_singular.tolist()
+([4], [1], [False])
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from handsearch.core import linalg
+from handsearch.core.batched import adjoint_apply_batch, exp6_batch, inv_batch, log6_batch
+from handsearch.core.tolerances import (
+    GEOM_TOL,
+    NEWTON_TOL,
+    RANK_TOL,
+    REG_RATIO,
+    REG_STEP,
+    SCREEN_WALK,
+    ZERO_ROTATION,
+)
+from handsearch.model.spec import ACTUABLE_TYPES
+from handsearch.search import primitives as prim
+from handsearch.search.generate import Catalog, default_actuated
+from handsearch.search.library import probe_hand
+
+__all__ = [
+    "ChoiceArrays",
+    "ScreenResult",
+    "choice_arrays",
+    "screen",
+]
+
+STEP = SCREEN_WALK.step  #: tangent step (scaled units); the judge's is the same
+WALK = SCREEN_WALK.steps  #: tangent steps per generic sample (the judge walks more)
+EXTRA = SCREEN_WALK.extra  #: further steps at most, for rows whose walk ended on a singular locus
+NEWTON_ITERS = 12
+SHRINK = 6  #: step halvings tried when Newton fails
+
+
+# ----------------------------------------------------------------------------- arrays
+@dataclass(frozen=True, slots=True, eq=False)
+class ChoiceArrays:
+    """Per choice, padded arrays the batch gathers from (see :func:`choice_arrays`)."""
+
+    kc: int
+    tw: np.ndarray  #: (nc, KC, 6) twists, palm units
+    rot: np.ndarray  #: (nc, KC) column has a rotation part (its v is divided by L)
+    valid: np.ndarray  #: (nc, KC) real coordinate
+    actuable: np.ndarray  #: (nc, KC) R, P, H and U coordinates
+    actuated: np.ndarray  #: (nc, KC) actuated under the space's all/chosen policy
+    pts: np.ndarray  #: (nc, PP, 3) named points (padded by repetition)
+    n_joints: np.ndarray  #: (nc,)
+    names: tuple[tuple[str, ...], ...] = field(repr=False)  #: coordinate names, finger index 1
+    prim_basis: tuple[np.ndarray, ...] = field(repr=False)  #: primitives' algebras (palm units)
+
+
+@lru_cache(maxsize=8)
+def choice_arrays(cat: Catalog) -> ChoiceArrays:
+    """Padded twist arrays of every choice of a catalog (cached per catalog)."""
+    fingers = [d.finger(1) for d in cat.designs]
+    kpad = max(len(f.coordinates) for f in fingers)
+    cpad = max(len(f.contact.coordinates) for f in fingers)
+    kc = max(kpad + cpad, 1)
+    pp = max(len(f.joints) + 1 for f in fingers)
+    nc = len(fingers)
+    tw = np.zeros((nc, kc, 6))
+    valid = np.zeros((nc, kc), bool)
+    actuable = np.zeros((nc, kc), bool)
+    actuated = np.zeros((nc, kc), bool)
+    pts = np.zeros((nc, pp, 3))
+    nj = np.zeros(nc, np.int64)
+    for c, f in enumerate(fingers):
+        jt = f.joint_twists()
+        ct = f.contact.twists()
+        tw[c, : len(jt)] = jt
+        tw[c, kpad : kpad + len(ct)] = ct
+        valid[c, : len(jt)] = True
+        valid[c, kpad : kpad + len(ct)] = True
+        coords = f.coordinates
+        act = set(default_actuated(cat, [c]))
+        able = {x for j in f.joints if j.type in ACTUABLE_TYPES for x in j.coordinates}
+        actuable[c, : len(coords)] = [x in able for x in coords]
+        actuated[c, : len(coords)] = [x in act for x in coords]
+        p = [j.point for j in f.joints if j.point is not None] + [f.contact.point]
+        arr = np.array([[float(x) for x in q] for q in p])
+        pts[c] = np.vstack([arr, np.repeat(arr[:1], pp - len(arr), axis=0)])
+        nj[c] = len(f.joints)
+    rot = np.linalg.norm(tw[..., :3], axis=-1) > ZERO_ROTATION
+    probe = probe_hand(cat.space.reference)
+    basis = tuple(prim.algebra(prim.product(p, probe)) for p in cat.space.primitives)
+    return ChoiceArrays(kc, tw, rot, valid, actuable, actuated, pts, nj,
+                        tuple(f.coordinates for f in fingers), basis)
+
+
+# ------------------------------------------------------------------------ batch maths
+
+
+
+
+
+
+
+
+
+
+
+
+def _limbs(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Spatial Jacobians ``(B, m, KC, 6)`` and end displacements ``(B, m, 4, 4)``."""
+    B, m, kc, _ = tw.shape
+    g = np.broadcast_to(np.eye(4), (B, m, 4, 4)).copy()
+    J = np.empty_like(tw)
+    E = exp6_batch(tw * theta[..., None])
+    for j in range(kc):
+        J[:, :, j] = adjoint_apply_batch(g, tw[:, :, j])
+        g = g @ E[:, :, j]
+    return J, g
+
+
+def _closure(J: np.ndarray) -> np.ndarray:
+    B, m, kc, _ = J.shape
+    A = np.zeros((B, 6 * m, m * kc + 6))
+    for i in range(m):
+        A[:, 6 * i : 6 * i + 6, i * kc : (i + 1) * kc] = np.swapaxes(J[:, i], -1, -2)
+        A[:, 6 * i : 6 * i + 6, m * kc :] = -np.eye(6)
+    return A
+
+
+def _residual(gl: np.ndarray, g: np.ndarray) -> np.ndarray:
+    B, m = gl.shape[:2]
+    r = log6_batch(gl @ inv_batch(g)[:, None])
+    return r.reshape(B, 6 * m)
+
+
+def _project(tw, theta, g, iters=NEWTON_ITERS):
+    """Batched Newton projection onto the closure manifold; returns θ, g, residual.
+
+    Steps are minimal-norm solutions ``dx = −Aᵀ (A Aᵀ)⁺ r`` with a truncated
+    pseudo-inverse of the ``6m × 6m`` Gram matrix.
+    """
+    B, m, kc, _ = tw.shape
+    n = m * kc
+    res = np.full(B, np.inf)
+    for _ in range(iters):
+        J, gl = _limbs(tw, theta.reshape(B, m, kc))
+        r = _residual(gl, g)
+        res = np.abs(r).max(-1)
+        act = res >= NEWTON_TOL
+        if not act.any():
+            break
+        A = _closure(J[act])
+        At = np.swapaxes(A, -1, -2)
+        G = A @ At
+        # minimal-norm step with a truncated pseudo-inverse: a plain damped solve amplifies
+        # the residual's component outside the range of A (dependent closure equations, as
+        # every overconstrained hand has) and can drag Newton onto another branch
+        y = np.linalg.pinv(G, rcond=1e-12, hermitian=True) @ r[act][..., None]
+        dx = -(At @ y)[..., 0]
+        theta = theta.copy()
+        g = g.copy()
+        theta[act] += dx[:, :n]
+        g[act] = exp6_batch(dx[:, n:]) @ g[act]
+    return theta, g, res
+
+
+def _coupling(blocks: list[np.ndarray]) -> np.ndarray:
+    """``[X₁, −X₂, 0 …; X₁, 0, −X₃ …]``: its kernel is ``{(θᵢ): X₁θ₁ = Xᵢθᵢ ∀i}``.
+
+    ``blocks`` are ``(B, 6, kᵢ)`` column blocks; ``dim ∩ᵢ span Xᵢ = Σ ρ(Xᵢ) − ρ(M)``.
+    """
+    B = blocks[0].shape[0]
+    ks = [b.shape[2] for b in blocks]
+    off = np.concatenate([[0], np.cumsum(ks)])
+    M = np.zeros((B, 6 * (len(blocks) - 1), int(off[-1])))
+    for i in range(1, len(blocks)):
+        M[:, 6 * (i - 1) : 6 * i, : ks[0]] = blocks[0]
+        M[:, 6 * (i - 1) : 6 * i, off[i] : off[i + 1]] = -blocks[i]
+    return M
+
+
+def _cols(J: np.ndarray) -> list[np.ndarray]:
+    """Limb Jacobians as column blocks ``(B, 6, KC)``."""
+    return [np.swapaxes(J[:, i], -1, -2) for i in range(J.shape[1])]
+
+
+def _intersection(J: np.ndarray, rJ: np.ndarray, extra: np.ndarray | None = None, r_extra=0) -> np.ndarray:
+    """``dim ∩ᵢ span Jᵢ`` (and ``∩ span extra`` when given), from ranks ``rJ`` (B, m)."""
+    blocks = _cols(J)
+    tot = rJ.sum(1)
+    if extra is not None:
+        blocks.append(extra)
+        tot = tot + r_extra
+    if len(blocks) == 1:
+        return tot
+    return tot - linalg.batch_rank(_coupling(blocks))
+
+
+def _dims(J, valid, locked):
+    """(config, object, idle, uncontrollable) DOF and the limb ranks, from stacked Jacobians."""
+    rJ = linalg.batch_rank(np.swapaxes(J, -1, -2))
+    obj = _intersection(J, rJ)
+    n = valid.sum((1, 2))
+    idle = n - rJ.sum(1)
+    F = J * (~locked)[..., None]
+    rF = linalg.batch_rank(np.swapaxes(F, -1, -2))
+    unc = _intersection(F, rF)
+    return idle + obj, obj, idle, unc, rJ, F, rF
+
+
+def _unc(J, locked):
+    F = J * (~locked)[..., None]
+    rF = linalg.batch_rank(np.swapaxes(F, -1, -2))
+    return _intersection(F, rF)
+
+
+def _irregular(tw, theta, g, J, valid, rng, m, kc) -> np.ndarray:
+    """Rows whose configuration is a singular point of the closure manifold (batched).
+
+    One random kernel direction per row, both senses: at a regular point Newton's
+    projection of a step ``t·k`` moves ``θ`` by ``O(t²)``; along a direction that does
+    not extend to finite motion (a random one, almost surely, at a singular point) it
+    moves by ``O(t)`` (:func:`handsearch.engine.numeric.regular` tests every direction).
+    """
+    B = len(theta)
+    d = _kernel_step(J, valid, rng, B, m, kc)
+    d *= REG_STEP / STEP
+    bad = np.zeros(B, bool)
+    for sign in (1.0, -1.0):
+        th1 = theta + sign * d[:, : m * kc]
+        g1 = exp6_batch(sign * d[:, m * kc :]) @ g
+        th2, _, res = _project(tw, th1, g1)
+        moved = np.linalg.norm(th2 - th1, axis=1)
+        bad |= (moved > REG_RATIO * REG_STEP) | ~(res < 1e3 * NEWTON_TOL)
+    return bad
+
+
+def _kernel_step(J, valid, rng, B, m, kc):
+    """A random unit-free step along the closure manifold's tangent (θ and δ parts)."""
+    blocks = _cols(J)
+    n = m * kc
+    if m == 1:
+        Vt = np.broadcast_to(np.eye(n), (B, n, n))
+        r = np.zeros(B, np.int64)
+    else:
+        M = _coupling(blocks)
+        _, s, Vt = np.linalg.svd(M, full_matrices=True)
+        tol = RANK_TOL * np.maximum(1.0, s[:, :1])
+        r = (s > tol).sum(-1)
+    ker = np.arange(n)[None, :] >= r[:, None]
+    c = rng.standard_normal((B, n)) * ker
+    th = np.einsum("bj,bjk->bk", c, Vt) * valid.reshape(B, n)
+    delta = (blocks[0] @ th[:, :kc, None])[..., 0]
+    d = np.concatenate([th, delta], 1)
+    nrm = np.linalg.norm(d, axis=1)
+    return d * np.where(nrm > 1e-300, STEP / np.maximum(nrm, 1e-300), 0.0)[:, None]
+
+
+# ------------------------------------------------------------------------ the screen
+@dataclass(frozen=True, slots=True, eq=False)
+class ScreenResult:
+    """Screen figures of a batch (arrays over layouts; see the module docstring)."""
+
+    object_dof: np.ndarray
+    uncontrollable_dof: np.ndarray
+    idle_dof: np.ndarray
+    config_dof: np.ndarray
+    ref_object_dof: np.ndarray
+    ref_uncontrollable_dof: np.ndarray
+    ref_idle_dof: np.ndarray
+    reference_singular: np.ndarray
+    converged: np.ndarray
+    dexterity: np.ndarray
+    n_joints: np.ndarray
+    n_coordinates: np.ndarray
+    actuated: np.ndarray  #: (B, m·KC) actuated columns
+    primitives: np.ndarray  #: (B, n_primitives) first-order "meets"
+
+    @property
+    def controllable_dof(self) -> np.ndarray:
+        return self.object_dof - self.uncontrollable_dof
+
+    def actuated_names(self, cat: Catalog, L: np.ndarray, b: int) -> tuple[str, ...]:
+        ca = choice_arrays(cat)
+        mask = self.actuated[b].reshape(len(L[b]), ca.kc)
+        out = []
+        for i, c in enumerate(L[b]):
+            names = ca.names[c]
+            for j, on in enumerate(mask[i][: len(names)]):
+                if on:
+                    nm = names[j]
+                    out.append(_rename(nm, i + 1))
+        return tuple(out)
+
+
+def _rename(name: str, finger: int) -> str:
+    """Coordinate names of choice arrays are built for finger 1 (``A1.2``): renumber."""
+    base, _, sub = name.partition(".")
+    return f"{base[:-1]}{finger}" + (f".{sub}" if sub else "")
+
+
+def _scale(ca: ChoiceArrays, L: np.ndarray, O: np.ndarray) -> np.ndarray:
+    B, m = L.shape
+    P = ca.pts[L].reshape(B, -1, 3)
+    P = np.concatenate([P, np.broadcast_to(O, (B, 1, 3))], 1)
+    d = np.sqrt(((P[:, :, None, :] - P[:, None, :, :]) ** 2).sum(-1)).max((1, 2))
+    return np.where(d > GEOM_TOL, d, 1.0)
+
+
+def _budget(J, valid, actuable, kmax, base_locked):
+    """Per row: the smallest actuated subset (≤ kmax) with least uncontrollable DOF."""
+    B, m, kc, _ = J.shape
+    flat = actuable.reshape(B, -1)
+    best_unc = np.full(B, 10**6)
+    best = np.zeros_like(flat)
+    pats, inv = np.unique(flat, axis=0, return_inverse=True)
+    inv = inv.reshape(-1)
+    for pi, pat in enumerate(pats):
+        rows = np.flatnonzero(inv == pi)
+        pos = np.flatnonzero(pat)
+        Jr = J[rows]
+        for size in range(0, min(kmax, len(pos)) + 1):
+            for comb in itertools.combinations(pos, size):
+                act = np.zeros(m * kc, bool)
+                act[list(comb)] = True
+                locked = np.broadcast_to(act.reshape(m, kc), (len(rows), m, kc))
+                u = _unc(Jr, locked)
+                better = u < best_unc[rows]
+                best_unc[rows[better]] = u[better]
+                best[rows[better]] = act
+            if (best_unc[rows] == 0).all():
+                break
+    return best.reshape(B, m, kc)
+
+
+def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> ScreenResult:
+    """Screen figures of layouts ``L`` ``(B, m)`` (choice numbers) of catalog ``cat``.
+
+    ``seed`` seeds the generic-configuration steps (one generator per call: screen a
+    fixed chunk with a fixed seed for reproducible rows).
+    """
+    L = np.asarray(L, dtype=np.int64)
+    ca = choice_arrays(cat)
+    B, m = L.shape
+    kc = ca.kc
+    O = np.array([float(x) for x in cat.space.reference])
+    scale = _scale(ca, L, O)
+    tw = ca.tw[L].copy()
+    rot = ca.rot[L]
+    tw[..., 3:] = np.where(rot[..., None], tw[..., 3:] / scale[:, None, None, None], tw[..., 3:])
+    valid = ca.valid[L]
+    pol = cat.space.actuation
+
+    # reference pose: the Jacobians are the twists themselves
+    J0 = tw
+    s0 = np.linalg.svd(_closure(J0), compute_uv=False)
+    tol0 = RANK_TOL * np.maximum(1.0, s0[:, :1])
+    live = s0 > tol0
+    smin = np.where(live, s0, np.inf).min(-1)
+    dexterity = np.where(live.any(-1), np.where(np.isfinite(smin), smin, 0.0) / np.maximum(s0[:, 0], 1e-300), 0.0)
+
+    # generic configuration
+    theta = np.zeros((B, m * kc))
+    g = np.broadcast_to(np.eye(4), (B, 4, 4)).copy()
+    converged = np.ones(B, bool)
+    J = J0.copy()
+    if perturb:
+        rng = np.random.default_rng(seed)
+        rows = np.arange(B)
+        for step in range(WALK + EXTRA):
+            if step >= WALK:
+                # walk on only where the walk ended on a singular locus of the closure
+                # manifold (as numeric.sample_configs does): Newton is drawn to those
+                rows = rows[_irregular(tw[rows], theta[rows], g[rows], J[rows], valid[rows], rng, m, kc)]
+                if not len(rows):
+                    break
+            d = _kernel_step(J[rows], valid[rows], rng, len(rows), m, kc)
+            pending = np.arange(len(rows))
+            for _shrink in range(SHRINK):  # as numeric.sample_configs: halve the step on failure
+                idx = rows[pending]
+                th1 = theta[idx] + d[pending, : m * kc]
+                g1 = exp6_batch(d[pending, m * kc :]) @ g[idx]
+                th1, g1, res = _project(tw[idx], th1, g1)
+                ok = res < 1e3 * NEWTON_TOL
+                theta[idx[ok]] = th1[ok]
+                g[idx[ok]] = g1[ok]
+                pending = pending[~ok]
+                if not len(pending):
+                    break
+                d[pending] /= 2
+            if step < WALK:  # an extra step that fails keeps the configuration reached
+                converged[rows[pending]] = False
+            J[rows], _ = _limbs(tw[rows], theta[rows].reshape(len(rows), m, kc))
+
+    if pol.policy == "budget":
+        act = _budget(J, valid, ca.actuable[L], pol.max, None)
+    else:
+        act = ca.actuated[L]
+    cfg, obj, idle, unc, _, F, rF = _dims(J, valid, act)
+    if perturb:
+        rcfg, robj, ridle, runc, rJ0, F0, rF0 = _dims(J0, valid, act)
+    else:
+        rcfg, robj, ridle, runc = cfg, obj, idle, unc
+        rJ0, F0, rF0 = linalg.batch_rank(np.swapaxes(J0, -1, -2)), F, rF
+    ref_sing = (cfg != rcfg) | (obj != robj) | (idle != ridle) | (unc != runc)
+    # uncontrollable twists for the primitives: at the reference when it is regular
+    F = np.where(ref_sing[:, None, None, None], F, F0)
+    rF = np.where(ref_sing[:, None], rF, rF0)
+
+    npr = len(ca.prim_basis)
+    prims = np.zeros((B, npr), bool)
+    if npr:
+        kp = 6
+        P = np.zeros((npr, kp, 6))
+        rP = np.zeros(npr, np.int64)
+        for k, b in enumerate(ca.prim_basis):
+            P[k, : len(b)] = b
+            rP[k] = linalg.batch_rank(b[None])[0] if len(b) else 0
+        Ps = np.broadcast_to(P, (B, npr, kp, 6)).copy()
+        Ps[..., 3:] /= scale[:, None, None, None]
+        # tangent of P inside every limb's twist span at the reference
+        stacked = np.concatenate(
+            [np.broadcast_to(Ps[:, :, None], (B, npr, m, kp, 6)),
+             np.broadcast_to(J0[:, None], (B, npr, m, kc, 6))], 3)
+        tangent = (linalg.batch_rank(stacked) == rJ0[:, None, :]).all(-1)
+        # dim(P ∩ uncontrollable twists) at the generic configuration
+        Fr = np.repeat(F, npr, axis=0)
+        rFr = np.repeat(rF, npr, axis=0)
+        ext = np.swapaxes(Ps.reshape(B * npr, kp, 6), -1, -2)
+        ov = _intersection(Fr, rFr, ext, np.tile(rP, B)).reshape(B, npr)
+        prims = tangent & (ov == 0) & (rP > 0)[None, :]
+
+    return ScreenResult(
+        object_dof=obj, uncontrollable_dof=unc, idle_dof=idle, config_dof=cfg,
+        ref_object_dof=robj, ref_uncontrollable_dof=runc, ref_idle_dof=ridle,
+        reference_singular=ref_sing & converged, converged=converged, dexterity=dexterity,
+        n_joints=ca.n_joints[L].sum(1), n_coordinates=valid.sum((1, 2)),
+        actuated=act.reshape(B, -1), primitives=prims,
+    )

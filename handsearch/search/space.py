@@ -1,0 +1,558 @@
+"""Design-space files: the schema of a discrete space of hand layouts, and its loader.
+
+A design space says how many fingers a hand has, where their bases may sit on the palm,
+which chains (joint-letter strings such as ``RR`` or ``UR``) and joint axes each finger
+may use, the finger length and contact, the actuation policy, the target manipulation
+primitives, the constraints and the ranking order.  The schema is documented in
+``search_spaces/README.md``; every rule broken raises a one-line
+:class:`~handsearch.errors.SpecError` naming the file, the key path and the rule.
+
+Geometry of a generated finger (palm frame, palm normal ``z``, palm centre at the origin):
+
+* joint ``j`` of ``k`` sits on the vertical through the finger's base ``b``, at height
+  ``length · j / (k − 1)`` (a single joint sits at the base);
+* the contact sits at ``radius · r̂ + height · ẑ`` where ``r̂`` is the base's horizontal
+  direction from the palm centre (``x`` for a base at the centre);
+* axis words: ``x``, ``y``, ``z``, ``-x`` …, a 3-vector, ``normal`` (the palm normal),
+  ``radial`` (``r̂``), ``tangential`` (``ẑ × r̂``) and ``parallel`` (parallel to the
+  previous joint's last axis; not allowed on a finger's first joint).
+
+Examples
+--------
+>>> text = '''
+... name: tiny
+... fingers: 2
+... palm: {bases: {pattern: opposed, radius: 30}}
+... finger:
+...   topologies: [RR]
+...   axes: [tangential, parallel]
+...   length: 40
+...   contact: {radius: 15, height: 60}
+... '''
+>>> sp = loads(text, "tiny.yaml")
+>>> sp.finger_counts, [tuple(float(c) for c in b) for b in sp.bases]
+((2,), [(30.0, 0.0, 0.0), (-30.0, 0.0, 0.0)])
+>>> [a.label for a in sp.finger_options[0].axes]
+['t', 'p']
+>>> loads("name: bad\\nfingers: 0\\nfinger: {topologies: [R]}", "bad.yaml")
+Traceback (most recent call last):
+...
+handsearch.errors.SpecError: bad.yaml: fingers: must be a positive integer, a list of them or {min, max}, got 0
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+from handsearch.core.tolerances import GEOM_TOL
+from handsearch.errors import SpecError
+from handsearch.model.reader import (
+    check_keys,
+    parse_axis,
+    parse_number,
+    parse_text,
+    parse_vector,
+    read_mapping,
+    show,
+)
+from handsearch.model.spec import ContactType, JointType, Num, Vec
+from handsearch.search.library import LIBRARY, PrimitiveSpec, validate_motion
+
+__all__ = [
+    "AxisOption",
+    "FingerOptions",
+    "Actuation",
+    "PrimitiveSpec",
+    "Constraints",
+    "RankKey",
+    "Space",
+    "SCORE_COLUMNS",
+    "load_space",
+    "loads",
+    "space_from_mapping",
+]
+
+#: columns a space may rank by or constrain (see results/README.md)
+SCORE_COLUMNS = (
+    "object_dof",
+    "controllable_dof",
+    "uncontrollable_dof",
+    "idle_dof",
+    "cgk_mobility",
+    "n_fingers",
+    "n_joints",
+    "n_actuators",
+    "primitives_met",
+    "reference_singular",
+    "dexterity",
+)
+RELATIONAL_AXES = {"normal": "n", "radial": "r", "tangential": "t", "parallel": "p"}
+_TOP_KEYS = {
+    "name", "description", "units", "fingers", "palm", "finger", "object", "actuation",
+    "primitives", "constraints", "rank_by", "top", "seed", "sample",
+}
+_FINGER_KEYS = {"topologies", "axes", "axes_by_joint", "length", "contact", "pitch", "base"}
+_DEFAULT_RANK = (
+    "-primitives_met", "-controllable_dof", "uncontrollable_dof", "n_actuators",
+    "n_joints", "-dexterity",
+)
+MAX_JOINTS = 6  #: longest chain a finger may have
+
+
+# ---------------------------------------------------------------------------- values
+@dataclass(frozen=True, slots=True)
+class AxisOption:
+    """One allowed axis word: a fixed palm direction or a relation (``n r t p``)."""
+
+    label: str  #: short label used in layout keys (``x``, ``-y``, ``n``, ``r``, ``t``, ``p``, ``[1,1,0]``)
+    kind: str  #: ``fixed`` or one of ``normal radial tangential parallel``
+    vector: Vec | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class FingerOptions:
+    """What one finger may be: chains, axis words, lengths, contact."""
+
+    topologies: tuple[str, ...]
+    axes: tuple[AxisOption, ...]
+    lengths: tuple[Num, ...]
+    contact_types: tuple[ContactType, ...]
+    contact_radius: Num
+    contact_height: Num
+    pitch: Num = Fraction(10)
+    slot_axes: tuple[tuple[AxisOption, ...], ...] | None = None  #: per axis slot (``axes_by_joint``)
+
+    def slot_options(self, topology: str) -> list[tuple[AxisOption, ...]]:
+        """Allowed axis words of each axis slot of a chain (U: two slots, S: none)."""
+        n = sum({"U": 2, "S": 0}.get(t, 1) for t in topology)
+        if self.slot_axes is not None:
+            return list(self.slot_axes[:n])
+        return [self.axes] * n
+
+    def raw_count(self) -> int:
+        """Option combinations of one finger (before invalid ones are dropped)."""
+        per_top = 0
+        for t in self.topologies:
+            c = 1
+            for opts in self.slot_options(t):
+                c *= len(opts)
+            per_top += c
+        return per_top * len(self.lengths) * len(self.contact_types)
+
+
+@dataclass(frozen=True, slots=True)
+class Actuation:
+    """Actuation policy: ``all`` joints, ``chosen`` positions, or a ``budget``."""
+
+    policy: str = "all"
+    positions: tuple[int, ...] = ()  #: for ``chosen``: joint positions (0 = palm side, -1 = last)
+    max: int | None = None  #: for ``budget``: at most this many actuated coordinates
+
+
+
+
+@dataclass(frozen=True, slots=True)
+class Constraints:
+    """Bounds a layout must satisfy to be *feasible* (``None``: no bound)."""
+
+    max_actuators: int | None = None
+    max_joints: int | None = None
+    min_object_dof: int | None = None
+    min_controllable_dof: int | None = None
+    max_uncontrollable_dof: int | None = None
+    max_idle_dof: int | None = None
+    min_primitives_met: int | None = None
+    required_primitives: tuple[str, ...] = ()
+    allow_reference_singular: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class RankKey:
+    """One ranking criterion: a column, best-first direction."""
+
+    column: str
+    descending: bool
+
+    def __str__(self) -> str:
+        return ("-" if self.descending else "") + self.column
+
+
+@dataclass(frozen=True, slots=True)
+class Space:
+    """A validated design space (immutable).
+
+    ``finger_options`` has one entry for a *shared* space (every finger draws from it
+    and may sit at any base) or one per base for a *fixed-slot* space (finger ``i`` sits
+    at ``bases[i]``; ``fixed_slots`` is True).
+    """
+
+    name: str
+    source: str
+    units: str
+    finger_counts: tuple[int, ...]
+    bases: tuple[Vec, ...]
+    finger_options: tuple[FingerOptions, ...]
+    fixed_slots: bool
+    reference: Vec
+    actuation: Actuation
+    primitives: tuple[PrimitiveSpec, ...]
+    constraints: Constraints
+    rank_by: tuple[RankKey, ...]
+    top: int = 20
+    seed: int = 0
+    sample: int | None = None
+    description: str = ""
+    digest: str = ""  #: sha256 of the file's text (checkpoints refuse another space)
+
+    def options_at(self, base: int) -> FingerOptions:
+        return self.finger_options[base if self.fixed_slots else 0]
+
+
+# ---------------------------------------------------------------------------- helpers
+def _int(v: Any, src: str, key: str, low: int = 0) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < low:
+        raise SpecError(src, key, f"must be an integer >= {low}, got {show(v)}")
+    return v
+
+
+def _positive(v: Any, src: str, key: str, allow_zero: bool = False) -> Num:
+    x = parse_number(v, src, key)
+    if x < 0 or (x == 0 and not allow_zero):
+        raise SpecError(src, key, f"must be {'>= 0' if allow_zero else '> 0'}, got {show(v)}")
+    return x
+
+
+def _cos_sin(deg: Num) -> tuple[Num, Num]:
+    """Exact for multiples of 90 degrees, float otherwise."""
+    q = Fraction(deg) / 90 if isinstance(deg, Fraction) else None
+    if q is not None and q.denominator == 1:
+        return [(Fraction(1), Fraction(0)), (Fraction(0), Fraction(1)),
+                (Fraction(-1), Fraction(0)), (Fraction(0), Fraction(-1))][int(q) % 4]
+    r = math.radians(float(deg))
+    return math.cos(r), math.sin(r)
+
+
+def _counts(v: Any, src: str) -> tuple[int, ...]:
+    rule = "must be a positive integer, a list of them or {min, max}"
+    if isinstance(v, bool):
+        raise SpecError(src, "fingers", f"{rule}, got {show(v)}")
+    if isinstance(v, int):
+        if v < 1:
+            raise SpecError(src, "fingers", f"{rule}, got {v}")
+        return (v,)
+    if isinstance(v, dict):
+        check_keys(v, {"min", "max"}, src, "fingers", {"min", "max"})
+        lo = _int(v["min"], src, "fingers.min", 1)
+        hi = _int(v["max"], src, "fingers.max", 1)
+        if hi < lo:
+            raise SpecError(src, "fingers", f"min <= max must hold, got min {lo}, max {hi}")
+        return tuple(range(lo, hi + 1))
+    if isinstance(v, list) and v and all(isinstance(x, int) and not isinstance(x, bool) and x >= 1 for x in v):
+        return tuple(sorted(set(v)))
+    raise SpecError(src, "fingers", f"{rule}, got {show(v)}")
+
+
+def _bases(v: Any, src: str, key: str) -> tuple[Vec, ...]:
+    d = check_keys(v, {"pattern", "radius", "count", "angles", "offset", "points", "height"}, src, key)
+    if "points" in d:
+        if "pattern" in d:
+            raise SpecError(src, key, "give either points or a pattern, not both")
+        pts = d["points"]
+        if not isinstance(pts, list) or not pts:
+            raise SpecError(src, f"{key}.points", f"must be a non-empty list of 3-vectors, got {show(pts)}")
+        out = tuple(parse_vector(p, src, f"{key}.points[{i}]") for i, p in enumerate(pts))
+    else:
+        if "pattern" not in d:
+            raise SpecError(src, key, "needs points or a pattern (opposed, circle)")
+        pat = d["pattern"]
+        r = _positive(d.get("radius", 30), src, f"{key}.radius")
+        h = parse_number(d.get("height", 0), src, f"{key}.height")
+        if pat == "opposed":
+            angles: list[Num] = [Fraction(0), Fraction(180)]
+        elif pat == "circle":
+            if "angles" in d:
+                a = d["angles"]
+                if not isinstance(a, list) or not a:
+                    raise SpecError(src, f"{key}.angles", f"must be a non-empty list of degrees, got {show(a)}")
+                angles = [parse_number(x, src, f"{key}.angles[{i}]") for i, x in enumerate(a)]
+            elif "count" in d:
+                n = _int(d["count"], src, f"{key}.count", 1)
+                off = parse_number(d.get("offset", 0), src, f"{key}.offset")
+                angles = [off + Fraction(360, n) * i for i in range(n)]
+            else:
+                raise SpecError(src, key, "a circle pattern needs count or angles")
+        else:
+            raise SpecError(src, f"{key}.pattern", f"must be opposed or circle, got {show(pat)}")
+        out = []
+        for ang in angles:
+            c, s = _cos_sin(ang)
+            out.append((r * c, r * s, h))
+        out = tuple(out)
+    for i, p in enumerate(out):
+        for j in range(i):
+            if all(abs(float(a) - float(b)) < GEOM_TOL for a, b in zip(p, out[j])):
+                raise SpecError(src, key, f"base points must be distinct, got {p} twice (entries {j} and {i})")
+    return out
+
+
+def _axis_option(v: Any, src: str, key: str) -> AxisOption:
+    if isinstance(v, str) and v.strip() in RELATIONAL_AXES:
+        w = v.strip()
+        return AxisOption(RELATIONAL_AXES[w], w)
+    if isinstance(v, str) and v.strip().lstrip("-") not in ("x", "y", "z"):
+        raise SpecError(
+            src, key, "must be one of x, y, z, -x, -y, -z, normal, radial, tangential, parallel or a 3-vector, "
+            f"got {v.strip()!r}"
+        )
+    vec = parse_axis(v, src, key)
+    if isinstance(v, str):
+        return AxisOption(v.strip(), "fixed", vec)
+    return AxisOption("[" + ",".join(str(c) for c in vec) + "]", "fixed", vec)
+
+
+def _lengths(v: Any, src: str, key: str) -> tuple[Num, ...]:
+    if isinstance(v, dict):
+        check_keys(v, {"min", "max", "num"}, src, key, {"min", "max", "num"})
+        lo = _positive(v["min"], src, f"{key}.min")
+        hi = _positive(v["max"], src, f"{key}.max")
+        n = _int(v["num"], src, f"{key}.num", 1)
+        if hi < lo:
+            raise SpecError(src, key, f"min <= max must hold, got min {lo}, max {hi}")
+        if n == 1:
+            return (lo,)
+        return tuple(lo + (hi - lo) * Fraction(i, n - 1) for i in range(n))
+    vals = v if isinstance(v, list) else [v]
+    if not vals:
+        raise SpecError(src, key, "must be a number, a list of numbers or {min, max, num}, got []")
+    out = tuple(_positive(x, src, f"{key}[{i}]" if isinstance(v, list) else key) for i, x in enumerate(vals))
+    if len(set(out)) != len(out):
+        raise SpecError(src, key, f"must not repeat a length, got {show(v)}")
+    return out
+
+
+def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
+    check_keys(d, _FINGER_KEYS if allow_base else _FINGER_KEYS - {"base"}, src, key, {"topologies"})
+    if ("axes" in d) == ("axes_by_joint" in d):
+        raise SpecError(src, f"{key}.axes", "give exactly one of axes (words for every joint) and axes_by_joint (words per axis slot)")
+    tops = d["topologies"]
+    if isinstance(tops, str):
+        tops = [tops]
+    if not isinstance(tops, list) or not tops:
+        raise SpecError(src, f"{key}.topologies", f"must be a non-empty list of joint-letter strings, got {show(tops)}")
+    letters = {t.value for t in JointType}
+    seen = []
+    for i, t in enumerate(tops):
+        k = f"{key}.topologies[{i}]"
+        if not isinstance(t, str) or not t or any(c not in letters for c in t):
+            raise SpecError(src, k, f"must be a string of joint letters R, P, H, C, U, S such as RR or UR, got {show(t)}")
+        if len(t) > MAX_JOINTS:
+            raise SpecError(src, k, f"must have at most {MAX_JOINTS} joints, got {t}")
+        if t in seen:
+            raise SpecError(src, k, f"duplicate topology {t}")
+        seen.append(t)
+    def word_list(raw, k):
+        if not isinstance(raw, list) or not raw:
+            raise SpecError(src, k, f"must be a non-empty list of axis words or 3-vectors, got {show(raw)}")
+        out = tuple(_axis_option(a, src, f"{k}[{i}]") for i, a in enumerate(raw))
+        labels = [a.label for a in out]
+        if len(set(labels)) != len(labels):
+            raise SpecError(src, k, f"must not repeat an axis, got {show(raw)}")
+        return out
+
+    slot_axes = None
+    if "axes" in d:
+        axes = word_list(d["axes"], f"{key}.axes")
+    else:
+        sa = d["axes_by_joint"]
+        if not isinstance(sa, list) or not sa:
+            raise SpecError(src, f"{key}.axes_by_joint", f"must be a list (one entry per axis slot) of lists of axis words, got {show(sa)}")
+        slot_axes = tuple(word_list(x, f"{key}.axes_by_joint[{i}]") for i, x in enumerate(sa))
+        axes = tuple(dict.fromkeys(a for x in slot_axes for a in x))
+        for i, t in enumerate(seen):
+            n = sum({"U": 2, "S": 0}.get(c, 1) for c in t)
+            if n != len(slot_axes):
+                raise SpecError(src, f"{key}.axes_by_joint", f"must have one entry per axis slot of every topology ({t} has {n}), got {len(slot_axes)}")
+    lengths = _lengths(d.get("length", 40), src, f"{key}.length")
+    c = check_keys(d.get("contact", {}), {"type", "radius", "height"}, src, f"{key}.contact")
+    ct_raw = c.get("type", "point")
+    ct_list = ct_raw if isinstance(ct_raw, list) else [ct_raw]
+    cts = []
+    for i, t in enumerate(ct_list):
+        k = f"{key}.contact.type" + (f"[{i}]" if isinstance(ct_raw, list) else "")
+        try:
+            cts.append(ContactType(str(t).strip()))
+        except ValueError:
+            raise SpecError(src, k, f"must be one of point, rigid, sliding, soft, got {show(t)}") from None
+    if not cts or len(set(cts)) != len(cts):
+        raise SpecError(src, f"{key}.contact.type", f"must be a contact type or a list of distinct ones, got {show(ct_raw)}")
+    radius = _positive(c.get("radius", 15), src, f"{key}.contact.radius", allow_zero=True)
+    height = _positive(c.get("height", 60), src, f"{key}.contact.height")
+    pitch = parse_number(d.get("pitch", 10), src, f"{key}.pitch")
+    if pitch == 0:
+        raise SpecError(src, f"{key}.pitch", "must be non-zero (a helical pair of pitch 0 is type R)")
+    if any(float(L) >= float(height) for L in lengths):
+        raise SpecError(
+            src, f"{key}.length", f"every finger length must be below the contact height {height}, got {[str(x) for x in lengths]}"
+        )
+    return FingerOptions(tuple(seen), axes, lengths, tuple(cts), radius, height, pitch, slot_axes)
+
+
+def _actuation(v: Any, src: str) -> Actuation:
+    if isinstance(v, str):
+        v = {"policy": v}
+    d = check_keys(v, {"policy", "positions", "max"}, src, "actuation", {"policy"})
+    pol = d["policy"]
+    if pol == "all":
+        return Actuation("all")
+    if pol == "chosen":
+        p = d.get("positions")
+        if not isinstance(p, list) or not p or any(isinstance(x, bool) or not isinstance(x, int) for x in p):
+            raise SpecError(src, "actuation.positions", f"must be a non-empty list of joint positions (0 = palm side, -1 = last), got {show(p)}")
+        if len(set(p)) != len(p):
+            raise SpecError(src, "actuation.positions", f"must not repeat a position, got {show(p)}")
+        return Actuation("chosen", tuple(p))
+    if pol == "budget":
+        if "max" not in d:
+            raise SpecError(src, "actuation.max", "is required for the budget policy")
+        return Actuation("budget", (), _int(d["max"], src, "actuation.max", 0))
+    raise SpecError(src, "actuation.policy", f"must be one of all, chosen, budget, got {show(pol)}")
+
+
+def _primitives(v: Any, src: str) -> tuple[PrimitiveSpec, ...]:
+    if v is None:
+        return ()
+    if not isinstance(v, list):
+        raise SpecError(src, "primitives", f"must be a list of primitive names or {{name, motion}}, got {show(v)}")
+    out: list[PrimitiveSpec] = []
+    for i, p in enumerate(v):
+        k = f"primitives[{i}]"
+        if isinstance(p, str):
+            if p not in LIBRARY:
+                raise SpecError(src, k, f"unknown primitive {p!r} (known: {', '.join(LIBRARY)}; or give {{name, motion}})")
+            out.append(PrimitiveSpec(p, LIBRARY[p].motion))
+        else:
+            d = check_keys(p, {"name", "motion"}, src, k, {"name", "motion"})
+            name, motion = d["name"], d["motion"]
+            if not isinstance(name, str) or not name.isidentifier():
+                raise SpecError(src, f"{k}.name", f"must be an identifier, got {show(name)}")
+            if not isinstance(motion, str) or not motion.strip():
+                raise SpecError(src, f"{k}.motion", f"must be a subgroup expression such as 'R(O, z)*T(z)', got {show(motion)}")
+            err = validate_motion(motion)
+            if err:
+                raise SpecError(src, f"{k}.motion", err)
+            out.append(PrimitiveSpec(name, motion.strip()))
+        if [q.name for q in out].count(out[-1].name) > 1:
+            raise SpecError(src, k, f"duplicate primitive name {out[-1].name!r}")
+    return tuple(out)
+
+
+def _constraints(v: Any, src: str, prim_names: set[str]) -> Constraints:
+    if v is None:
+        return Constraints()
+    ints = {
+        "max_actuators", "max_joints", "min_object_dof", "min_controllable_dof",
+        "max_uncontrollable_dof", "max_idle_dof", "min_primitives_met",
+    }
+    d = check_keys(v, ints | {"required_primitives", "allow_reference_singular"}, src, "constraints")
+    kw: dict[str, Any] = {k: _int(d[k], src, f"constraints.{k}") for k in ints if k in d}
+    if "required_primitives" in d:
+        r = d["required_primitives"]
+        if not isinstance(r, list) or any(x not in prim_names for x in r):
+            raise SpecError(src, "constraints.required_primitives", f"must list names from primitives ({', '.join(sorted(prim_names)) or 'none given'}), got {show(r)}")
+        kw["required_primitives"] = tuple(r)
+    if "allow_reference_singular" in d:
+        if not isinstance(d["allow_reference_singular"], bool):
+            raise SpecError(src, "constraints.allow_reference_singular", f"must be true or false, got {show(d['allow_reference_singular'])}")
+        kw["allow_reference_singular"] = d["allow_reference_singular"]
+    return Constraints(**kw)
+
+
+def _rank_by(v: Any, src: str) -> tuple[RankKey, ...]:
+    vals = list(_DEFAULT_RANK) if v is None else v
+    if not isinstance(vals, list) or not vals:
+        raise SpecError(src, "rank_by", f"must be a non-empty list of columns ('-col' for largest first), got {show(v)}")
+    out = []
+    for i, c in enumerate(vals):
+        if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS:
+            raise SpecError(src, f"rank_by[{i}]", f"must be a column of {', '.join(SCORE_COLUMNS)} (prefix '-' for largest first), got {show(c)}")
+        out.append(RankKey(c.lstrip("-"), c.startswith("-")))
+    return tuple(out)
+
+
+# ---------------------------------------------------------------------------- loader
+def space_from_mapping(data: dict[str, Any], source: str, default_name: str = "space", digest: str = "") -> Space:
+    """Validate a parsed design-space mapping and build the :class:`Space`."""
+    src = source
+    check_keys(data, _TOP_KEYS, src, "", {"fingers"})
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not name.strip() or any(c in name for c in "/\\ "):
+        raise SpecError(src, "name", f"must be a non-empty name without spaces or slashes, got {show(name)}")
+    units = data.get("units", "mm")
+    if not isinstance(units, str):
+        raise SpecError(src, "units", f"must be a string such as mm, got {show(units)}")
+    fingers = data["fingers"]
+    if isinstance(fingers, list) and fingers and all(isinstance(f, dict) for f in fingers):
+        if "finger" in data or "palm" in data:
+            raise SpecError(src, "fingers", "a list of per-finger options fixes each base; drop palm and finger")
+        opts, bases = [], []
+        for i, fd in enumerate(fingers):
+            k = f"fingers[{i}]"
+            if not isinstance(fd, dict) or "base" not in fd:
+                raise SpecError(src, f"{k}.base", "is required in a list of per-finger options")
+            bases.append(parse_vector(fd["base"], src, f"{k}.base"))
+            opts.append(_finger(fd, src, k, allow_base=True))
+        for i, p in enumerate(bases):
+            for j in range(i):
+                if all(abs(float(a) - float(b)) < GEOM_TOL for a, b in zip(p, bases[j])):
+                    raise SpecError(src, f"fingers[{i}].base", f"must differ from fingers[{j}].base, got {show([str(c) for c in p])}")
+        counts, fixed = (len(bases),), True
+        bases_t, opts_t = tuple(bases), tuple(opts)
+    else:
+        counts = _counts(fingers, src)
+        if "finger" not in data:
+            raise SpecError(src, "finger", "is required (the options every finger draws from)")
+        palm = check_keys(data.get("palm", {"bases": {"pattern": "circle", "radius": 30, "count": max(counts)}}), {"bases"}, src, "palm", {"bases"})
+        bases_t = _bases(palm["bases"], src, "palm.bases")
+        if max(counts) > len(bases_t):
+            raise SpecError(src, "fingers", f"at most {len(bases_t)} fingers fit the {len(bases_t)} bases of palm.bases, got {max(counts)}")
+        opts_t = (_finger(data["finger"], src, "finger", allow_base=False),)
+        fixed = False
+    obj = check_keys(data.get("object", {}), {"reference"}, src, "object")
+    reference = parse_vector(obj.get("reference", [0, 0, 60]), src, "object.reference")
+    actuation = _actuation(data.get("actuation", "all"), src)
+    prims = _primitives(data.get("primitives"), src)
+    cons = _constraints(data.get("constraints"), src, {p.name for p in prims})
+    rank = _rank_by(data.get("rank_by"), src)
+    top = _int(data.get("top", 20), src, "top", 0)
+    seed = _int(data.get("seed", 0), src, "seed", 0)
+    sample = data.get("sample")
+    if sample is not None:
+        sample = _int(sample, src, "sample", 1)
+    desc = data.get("description", "")
+    if not isinstance(desc, str):
+        raise SpecError(src, "description", f"must be a string, got {show(desc)}")
+    return Space(
+        name=name.strip(), source=src, units=units, finger_counts=counts, bases=bases_t,
+        finger_options=opts_t, fixed_slots=fixed, reference=reference, actuation=actuation,
+        primitives=prims, constraints=cons, rank_by=rank, top=top, seed=seed, sample=sample,
+        description=desc.strip(), digest=digest,
+    )
+
+
+def load_space(path: str | Path) -> Space:
+    """Load and validate a design-space file (``.yaml``, ``.yml`` or ``.toml``)."""
+    p = Path(path)
+    data = read_mapping(p)
+    digest = hashlib.sha256(p.read_bytes()).hexdigest()
+    return space_from_mapping(data, str(path), default_name=p.stem, digest=digest)
+
+
+def loads(text: str, source: str = "<string>", toml: bool = False) -> Space:
+    """Load a design space from text (YAML unless ``toml``)."""
+    digest = hashlib.sha256(text.encode()).hexdigest()
+    return space_from_mapping(parse_text(text, source, toml=toml), source, "space", digest)
