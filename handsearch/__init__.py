@@ -2,7 +2,144 @@
 
 Hervé-group analysis of hands (object DOF, motion composition, uncontrollable motion,
 checked numerically on the finite manifold) and a design-space search over layouts.
+
+The public Python API is this module's functions; they return the same frozen results
+the command line prints (each with ``.to_dict()``, the JSON of ``--json``), and tables as
+pandas DataFrames.  A hand may be given as a :class:`~handsearch.model.spec.HandSpec` or
+as the path of a hand file.  Nothing heavy is imported until a function is called.
+
+Examples
+--------
+>>> import handsearch
+>>> hand = handsearch.load_hand("search_spaces/hands/2F-2RR.yaml")
+>>> res = handsearch.analyze(hand)
+>>> res.object_dof, res.motion, res.motion_verdict
+(4, '{G(y)}·{R(C1, c1c2)}', 'finite')
+>>> handsearch.check(hand, "G(y)*R(C1,c1c2)").verdict
+'finite'
 """
 
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover - types only
+    from handsearch.algebra.subgroups import Product
+    from handsearch.analysis.actuators import ActuatorReport
+    from handsearch.analysis.analyze import AnalysisResult
+    from handsearch.engine.check import CheckResult
+    from handsearch.model.spec import HandSpec
+    from handsearch.search.pipeline import RunSummary
+    from handsearch.search.space import Space
+
 __version__ = "0.1.0"
-__all__ = ["__version__"]
+__all__ = [
+    "__version__",
+    "actuator_sets",
+    "analyze",
+    "check",
+    "enumerate_space",
+    "load_hand",
+    "load_space",
+    "parse_motion",
+]
+
+
+def _hand(hand: HandSpec | str | Path) -> HandSpec:
+    return load_hand(hand) if isinstance(hand, (str, Path)) else hand
+
+
+def load_hand(path: str | Path) -> HandSpec:
+    """Load and validate a hand file (YAML or TOML; schema in ``search_spaces/README.md``).
+
+    >>> load_hand("search_spaces/hands/3F-3RR.yaml").actuated
+    ('A1', 'B1', 'A2', 'B2', 'A3', 'B3')
+    """
+    from handsearch.model.handfile import load_hand as _load
+
+    return _load(path)
+
+
+def analyze(hand: HandSpec | str | Path, seed: int = 0, samples: int = 5) -> AnalysisResult:
+    """What ``handsearch analyze`` reports: DOF, composition, uncontrollable motion, derivation.
+
+    >>> r = analyze("search_spaces/hands/2F-2RR.yaml")
+    >>> r.uncontrollable_dof, r.uncontrollable_motion, r.to_dict()["cgk_mobility"]
+    (1, '{R(C1, c1c2)}', 4)
+    """
+    from handsearch.analysis.analyze import analyze as _analyze
+
+    return _analyze(_hand(hand), seed=seed, samples=samples)
+
+
+def actuator_sets(hand: HandSpec | str | Path, size: int, seed: int = 0) -> ActuatorReport:
+    """What ``handsearch actuators --size K`` reports: the K-subsets of joints rigid when locked.
+
+    >>> rep = actuator_sets("search_spaces/hands/2F-2RR.yaml", 3)
+    >>> rep.total, len(rep.rigid), rep.not_rigid[0]["uncontrollable_dof"]
+    (4, 0, 1)
+    """
+    from handsearch.analysis.actuators import actuator_sets as _sets
+
+    return _sets(_hand(hand), size, seed=seed)
+
+
+def parse_motion(text: str, hand: HandSpec | str | Path) -> Product:
+    """A motion expression (``{G(y)}·{R(C1, c1c2)}`` or ``G(y)*R(C1,c1c2)``) for a hand.
+
+    >>> str(parse_motion("T(z)*R(C3,y)", "search_spaces/hands/3F-3RR.yaml"))
+    '{T(z)}·{R(C3, y)}'
+    """
+    from handsearch.algebra.expr import parse
+
+    return parse(text, _hand(hand))
+
+
+def check(
+    hand: HandSpec | str | Path, motion: str | Product, locked: bool = False, seed: int = 0
+) -> CheckResult:
+    """What ``handsearch check --motion`` reports: is the object's motion set that product?
+
+    ``locked`` tests a claim about the uncontrollable motion (actuated joints locked).
+
+    >>> r = check("search_spaces/hands/3F-3RR.yaml", "{T(z)}·{R(C3, y)}·{R(C1, c1c2)}")
+    >>> r.verdict, r.claimed_dim, r.object_dof
+    ('first-order', 3, 3)
+    """
+    from handsearch.engine.check import check as _check
+
+    h = _hand(hand)
+    product = parse_motion(motion, h) if isinstance(motion, str) else motion
+    return _check(h, product, seed=seed, locked=h.actuated if locked else ())
+
+
+def load_space(path: str | Path) -> Space:
+    """Load and validate a design-space file (schema in ``search_spaces/README.md``).
+
+    >>> sp = load_space("search_spaces/quickstart.yaml")
+    >>> sp.name, [p.name for p in sp.primitives]
+    ('quickstart', ['twist', 'lift', 'roll', 'writing'])
+    """
+    from handsearch.search.space import load_space as _load
+
+    return _load(path)
+
+
+def enumerate_space(
+    space: str | Path, out: str | Path | None = None, jobs: int = 1, top: int | None = None,
+    seed: int | None = None, limit: int | None = None, progress: bool = False,
+) -> RunSummary:
+    """What ``handsearch enumerate`` does: every layout screened, ranked, the top judged.
+
+    Writes the run folder (default ``results/<space name>/``) and returns its summary; the
+    ranked table is ``.table`` (a pandas DataFrame), the figures ``.to_dict()``.
+
+    >>> import tempfile
+    >>> run = enumerate_space("search_spaces/quickstart.yaml", out=tempfile.mkdtemp(), top=3)
+    >>> list(run.table["rank"].head(3)), run.to_dict()["counts"]["screened"]
+    ([1, 2, 3], 36)
+    """
+    from handsearch.search.pipeline import enumerate_space as _enumerate
+
+    return _enumerate(space, out, jobs=jobs, top=top, seed=seed, limit=limit, progress=progress)

@@ -19,7 +19,7 @@ def pytest_configure(config):
 
 # CI runs hypothesis derandomized: the same examples every run, so a red CI is reproducible
 # (locally the default profile explores new examples each run and keeps failures in .hypothesis/).
-from hypothesis import settings as _hyp_settings  # noqa: E402
+from hypothesis import settings as _hyp_settings
 
 _hyp_settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
 if os.environ.get("CI"):

@@ -94,5 +94,5 @@ def test_sampling_is_seeded():
     a = generate.sample_layouts(cat, 50, seed=3, index=1)
     b = generate.sample_layouts(cat, 50, seed=3, index=1)
     assert all(np.array_equal(a[k], b[k]) for k in a)
-    for k, rows in a.items():
+    for rows in a.values():
         assert np.array_equal(generate.canonical_form(cat, rows), rows)

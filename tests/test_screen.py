@@ -94,7 +94,7 @@ actuation: {policy: budget, max: 3}
         chosen = res.actuated_names(cat, L, b)
         hand = generate.build_hand(cat, L[b], actuated=chosen)
         best = None
-        for k in range(0, min(3, len(hand.actuable)) + 1):
+        for k in range(min(3, len(hand.actuable)) + 1):
             rep = actuator_sets(hand, k)
             dofs = [0] * len(rep.rigid) + [d["uncontrollable_dof"] for d in rep.not_rigid]
             if best is None or min(dofs) < best[0]:

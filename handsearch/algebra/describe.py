@@ -27,10 +27,11 @@ from fractions import Fraction
 import numpy as np
 
 from handsearch.algebra import subgroups as sg
+from handsearch.algebra.rules import identify
 from handsearch.core import geom
 from handsearch.core.tolerances import GEOM_TOL, NAMED_POINT_TOL, ZERO_ROTATION
 
-__all__ = ["Description", "describe", "describe_twist", "snap_direction"]
+__all__ = ["Description", "describe", "describe_twist", "prose", "snap_direction"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,7 +109,7 @@ def describe_twist(xi, points: dict) -> Description:
         where = f"the {dlabel} axis through {order[0]}" if dlabel in "xyz" else f"the axis {dlabel} through {order[0]}"
     else:
         dlabel = sg.axis_label(exact_u)
-        where = f"the line through {sg._point_text(anchor)} along {dlabel}"
+        where = f"the line through {sg.point_text(anchor)} along {dlabel}"
     if abs(pitch) < GEOM_TOL * L:
         s = sg.R(anchor, exact_u, point_label=plabel, axis_label=dlabel)
         return Description(1, str(s), f"rotation about {where}", s)
@@ -117,10 +118,6 @@ def describe_twist(xi, points: dict) -> Description:
 
 
 def _identify(twists: np.ndarray, points: dict):
-    try:
-        from handsearch.algebra.rules import identify
-    except ImportError:  # pragma: no cover - algebra module absent
-        return None
     try:
         return identify(twists, points)
     except Exception:  # noqa: BLE001 - identification is best effort; prose follows
@@ -137,7 +134,7 @@ def describe(twists, points: dict) -> Description:
         return describe_twist(tw[0], points)
     s = _identify(tw, points)
     if s is not None:
-        return Description(k, str(s), _prose(s), s)
+        return Description(k, str(s), prose(s), s)
     # translations inside the span, then the rest
     _, sv, Vt = np.linalg.svd(tw[:, :3].T, full_matrices=True)
     null = Vt[int(np.sum(sv > GEOM_TOL)):]  # coefficient combos with zero rotation
@@ -167,7 +164,7 @@ _PROSE = {
 }
 
 
-def _prose(s: sg.Subgroup) -> str:
+def prose(s: sg.Subgroup) -> str:
     d = s._dir_text() if s.direction is not None else ""
     p = s._pt_text() if s.point is not None else ""
     return _PROSE[s.kind].format(d=d, p=p)

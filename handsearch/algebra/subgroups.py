@@ -37,30 +37,31 @@ import numpy as np
 from handsearch.core import geom, screws
 
 __all__ = [
-    "Kind",
-    "Subgroup",
     "S2",
-    "Product",
-    "I",
-    "R",
-    "T",
-    "H",
-    "C",
     "T2",
     "T3",
-    "G",
-    "Y",
-    "S",
-    "X",
+    "C",
     "D",
+    "G",
+    "H",
+    "I",
+    "Kind",
+    "Product",
+    "R",
+    "S",
+    "Subgroup",
+    "T",
+    "X",
+    "Y",
     "axis_label",
+    "point_text",
 ]
 
 
 class Kind(enum.Enum):
     """The twelve types of continuous displacement subgroups."""
 
-    I = "I"  # noqa: E741  identity
+    I = "I"
     R = "R"  #: rotation about a line
     T = "T"  #: translation along a direction
     H = "H"  #: helical motion (line, pitch)
@@ -99,7 +100,8 @@ def axis_label(d) -> str:
     return "(" + ", ".join(geom.fmt_num(x) for x in c) + ")"
 
 
-def _point_text(p) -> str:
+def point_text(p) -> str:
+    """A point as printed in motions: its exact or short decimal coordinates."""
     return "(" + ", ".join(geom.fmt_num(x) for x in p) + ")"
 
 
@@ -134,11 +136,7 @@ class Subgroup:
             return False
         if k is Kind.S and not geom.same_point(self.point, other.point, _ref(self.point)):
             return False
-        if k in _HAS_LINE and not geom.on_line(
-            other.point, self.point, self.direction, _ref(self.point, other.point)
-        ):
-            return False
-        return True
+        return not (k in _HAS_LINE and not geom.on_line(other.point, self.point, self.direction, _ref(self.point, other.point)))
 
     def __hash__(self) -> int:
         return hash(self.kind)
@@ -148,7 +146,7 @@ class Subgroup:
         return self.direction_label or axis_label(self.direction)
 
     def _pt_text(self) -> str:
-        return self.point_label or _point_text(self.anchor if self.anchor is not None else self.point)
+        return self.point_label or point_text(self.anchor if self.anchor is not None else self.point)
 
     def args_text(self) -> list[str]:
         k = self.kind
@@ -166,7 +164,7 @@ class Subgroup:
         return "{" + self.kind.value + (f"({', '.join(args)})" if args else "") + "}"
 
     def __repr__(self) -> str:
-        return f"Subgroup({str(self)})"
+        return f"Subgroup({self!s})"
 
     # -- numerics --------------------------------------------------------------------
     def basis(self) -> np.ndarray:
@@ -212,7 +210,7 @@ def _ref(*pts) -> float:
 
 
 # ------------------------------------------------------------------------ constructors
-def I() -> Subgroup:  # noqa: E743
+def I() -> Subgroup:
     """The identity ``{I}``."""
     return Subgroup(Kind.I)
 

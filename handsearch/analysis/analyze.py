@@ -1,7 +1,7 @@
-"""Analyse a hand: object DOF, idle DOF, uncontrollable motion, actuator subsets.
+"""Analyse a hand: object DOF, idle DOF, the motion's composition, the uncontrollable motion.
 
 :func:`analyze` combines the numeric engine (the judge, :mod:`handsearch.engine.numeric`) with
-the description of what it finds (:mod:`handsearch.algebra.describe`) and, when available, the
+the description of what it finds (:mod:`handsearch.algebra.describe`) and the
 symbolic reduction (:mod:`handsearch.analysis.reduce`), every printed composition checked by
 :func:`handsearch.engine.check.check`.
 
@@ -21,8 +21,9 @@ import numpy as np
 
 from handsearch.algebra.describe import Description, describe
 from handsearch.algebra.subgroups import Product
+from handsearch.analysis.reduce import reduce_hand
 from handsearch.engine import numeric
-from handsearch.engine.check import check
+from handsearch.engine.check import check, conditioning
 from handsearch.engine.repose import repose
 from handsearch.model.spec import HandSpec
 
@@ -92,7 +93,7 @@ def _pick(fig: numeric.NumericFigures, attr: str) -> tuple[np.ndarray, bool]:
     return getattr(fig.generic, attr), False
 
 
-def _generic_pose(hand: HandSpec, fig, seed: int, conditioning, target: float = 0.05, steps: int = 30) -> HandSpec:
+def _generic_pose(hand: HandSpec, fig, seed: int, target: float = 0.05, steps: int = 30) -> HandSpec:
     """The hand re-posed at a well-conditioned generic configuration with the generic figures.
 
     Walks on from the sampled configurations and keeps the best-conditioned pose whose
@@ -117,16 +118,8 @@ def _generic_pose(hand: HandSpec, fig, seed: int, conditioning, target: float = 
     return best
 
 
-def analyze(
-    hand: HandSpec, seed: int = 0, samples: int = 5, symbolic: bool = True,
-    figures: numeric.NumericFigures | None = None,
-) -> AnalysisResult:
-    """Analyse ``hand``; figures are generic, the reference pose's are reported beside them.
-
-    ``figures`` may pass the numeric figures already computed for ``hand`` (same seed).
-    """
-    fig = numeric.figures(hand, samples=samples, seed=seed) if figures is None else figures
-    pts = hand.points()
+def _figure_notes(hand: HandSpec, fig: numeric.NumericFigures) -> list[str]:
+    """Stage 1: what the numeric figures need said beside them (singular reference, CGK …)."""
     notes: list[str] = []
     if fig.reference_singular:
         r, g = fig.reference, fig.generic
@@ -154,47 +147,66 @@ def analyze(
             f"CGK mobility {cgk} differs from the closed chain's generic mobility {fig.config_dof} "
             "(dependent constraints or special geometry)"
         )
-    tw, at_ref = _pick(fig, "object_twists")
-    motion = describe(tw, pts)
-    utw, uref = _pick(fig, "uncontrollable_twists")
-    unc = describe(utw, pts)
-    m_verdict = _verify(hand, motion, seed=seed) if at_ref else "numeric"
-    u_verdict = _verify(hand, unc, locked=hand.actuated, seed=seed) if uref else "numeric"
+    return notes
+
+
+def _described(hand: HandSpec, fig, attr: str, seed: int, locked=()) -> tuple[Description, str]:
+    """Stage 2: a twist space in subgroup notation, with its verdict (``numeric`` when the
+    twists come from a generic configuration rather than the reference pose)."""
+    tw, at_ref = _pick(fig, attr)
+    d = describe(tw, hand.points())
+    return d, (_verify(hand, d, locked=locked, seed=seed) if at_ref else "numeric")
+
+
+def _reduction(hand: HandSpec, fig, seed: int, notes: list[str]):
+    """Stage 3: the symbolic reduction, at a generic pose when the reference is singular."""
+    red_hand = hand
+    if fig.reference_singular:
+        # derive at a generic configuration: the hand re-posed there (names kept)
+        red_hand = _generic_pose(hand, fig, seed)
+        if red_hand is not hand:
+            notes.append(
+                "the composition and derivation are taken at a generic configuration near the "
+                "singular reference pose: every joint, contact and O moved with the fingers"
+            )
+    red = reduce_hand(red_hand, seed=seed)
+    notes.extend(red.notes)
+    return red
+
+
+def analyze(
+    hand: HandSpec, seed: int = 0, samples: int = 5, symbolic: bool = True,
+    figures: numeric.NumericFigures | None = None,
+) -> AnalysisResult:
+    """Analyse ``hand``; figures are generic, the reference pose's are reported beside them.
+
+    Stages: the numeric figures (the judge) and their notes; the motion and the
+    uncontrollable motion described in subgroup notation and checked; with ``symbolic``,
+    the reduction of the graph of kinematic constraints (composition, verdict, derivation).
+    ``figures`` may pass the numeric figures already computed for ``hand`` (same seed).
+    """
+    fig = numeric.figures(hand, samples=samples, seed=seed) if figures is None else figures
+    notes = _figure_notes(hand, fig)
+    motion, m_verdict = _described(hand, fig, "object_twists", seed)
+    unc, u_verdict = _described(hand, fig, "uncontrollable_twists", seed, locked=hand.actuated)
+    motion_text, motion_prose = motion.notation, motion.prose
     derivation: tuple = ()
     graph = None
-    motion_text, motion_prose = motion.notation, motion.prose
     if symbolic:
-        try:
-            from handsearch.analysis import reduce as _reduce
-        except ImportError:  # the reduction engine is optional
-            _reduce = None
-        if _reduce is not None:
-            red_hand = hand
-            if fig.reference_singular:
-                # derive at a generic configuration: the hand re-posed there (names kept)
-                from handsearch.engine.check import conditioning
-
-                red_hand = _generic_pose(hand, fig, seed, conditioning)
-                if red_hand is not hand:
-                    notes.append(
-                        "the composition and derivation are taken at a generic configuration near the "
-                        "singular reference pose: every joint, contact and O moved with the fingers"
-                    )
-            red = _reduce.reduce_hand(red_hand, seed=seed)
-            motion_text, m_verdict, derivation = red.motion, red.verdict, tuple(red.steps)
-            motion_prose = red.description or motion_prose
-            graph = red.graph
-            if red.uncontrollable is not None:
-                unc = Description(unc.dim, red.uncontrollable, unc.prose, unc.subgroup)
-                u_verdict = red.uncontrollable_verdict
-            notes.extend(red.notes)
+        red = _reduction(hand, fig, seed, notes)
+        motion_text, m_verdict, derivation = red.motion, red.verdict, tuple(red.steps)
+        motion_prose = red.description or motion_prose
+        graph = red.graph
+        if red.uncontrollable is not None:
+            unc = Description(unc.dim, red.uncontrollable, unc.prose, unc.subgroup)
+            u_verdict = red.uncontrollable_verdict
     ref = fig.reference
     return AnalysisResult(
         name=hand.name,
         units=hand.units,
         object_dof=fig.object_dof,
         config_dof=fig.config_dof,
-        cgk_mobility=cgk,
+        cgk_mobility=hand.cgk_mobility(),
         idle_dof=fig.idle_dof,
         reference_singular=fig.reference_singular,
         reference={
@@ -216,7 +228,3 @@ def analyze(
         samples_agree=fig.samples_agree,
         graph=graph,
     )
-
-
-
-

@@ -46,6 +46,7 @@ import numpy as np
 
 from handsearch.algebra import rules as algebra
 from handsearch.algebra import subgroups as sg
+from handsearch.algebra.describe import describe_twist, prose
 from handsearch.algebra.subgroups import Kind, Product, Subgroup
 from handsearch.core import geom, linalg
 from handsearch.core.tolerances import RANK_TOL
@@ -53,7 +54,7 @@ from handsearch.engine import numeric
 from handsearch.engine.check import check
 from handsearch.model.spec import Contact, ContactType, Finger, HandSpec, JointType
 
-__all__ = ["Step", "Reduction", "reduce_hand", "constraint_graph", "finger_factors"]
+__all__ = ["Reduction", "Step", "constraint_graph", "finger_factors", "reduce_hand"]
 
 
 # ------------------------------------------------------------------------------ values
@@ -359,8 +360,10 @@ def serial_reduce(factors: list[Subgroup], scale: float) -> tuple[list[Subgroup]
                 chain.append(
                     (
                         _text(fs),
-                        f"the chain's tangent at the reference has dimension {r0} and spans the Lie algebra of "
-                        f"{h}, which contains every factor: the chain is {h} near the reference",
+                        (
+                            f"the chain's tangent at the reference has dimension {r0} and spans the Lie "
+                            f"algebra of {h}, which contains every factor: the chain is {h} near the reference"
+                        ),
                     )
                 )
     return fs, chain
@@ -607,13 +610,12 @@ def reduce_hand(hand: HandSpec, figures=None, seed: int = 0) -> Reduction:
         unc = lfinal.text if lfinal.factors is not None else None
     else:
         unc, lverdict = final.text if final.factors is not None else None, verdict
-    motion = final.text if final.factors is not None else final.text
+    motion = final.text
     if final.factors is None:
         verdict = "numeric"
-    from handsearch.algebra.describe import _prose, describe_twist
 
     if final.factors:
-        desc = ", then ".join(_prose(f) for f in final.factors)
+        desc = ", then ".join(prose(f) for f in final.factors)
     else:
         dim, tangent = _subhand_dim_and_tangent(ctx, [f.name for f in hand.fingers])
         gens = numeric.to_palm_twists(numeric.build(hand), tangent)

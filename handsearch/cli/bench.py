@@ -25,7 +25,7 @@ from handsearch.search import generate
 from handsearch.search.screen import screen
 from handsearch.search.space import load_space
 
-__all__ = ["bench", "add_parser", "run", "main"]
+__all__ = ["add_parser", "bench", "main", "run"]
 
 
 def bench(space: str = "search_spaces/two_finger.yaml", layouts: int = 4096, repeat: int = 3, seed: int = 0) -> dict:

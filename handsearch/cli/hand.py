@@ -57,10 +57,8 @@ def _analyze_text(res, show_derivation: bool, fmt: str) -> str:
 
 
 def _derivation_text(res, fmt: str) -> str:
-    try:
-        from handsearch.report.derivation import render_derivation
-    except ImportError:
-        return "(no derivation: the reduction engine is not available)"
+    from handsearch.report.derivation import render_derivation
+
     return render_derivation(res, fmt)
 
 

@@ -175,7 +175,7 @@ def check_model(model: numeric.Model, product: Product, seed: int = 0, direction
         worst = 0.0
         for d in mdirs:
             try:
-                cfg = numeric.project(model, numeric._step(model, ref, t * d))
+                cfg = numeric.project(model, numeric.advance(model, ref, t * d))
             except NumericError:  # a direction that leaves the manifold is skipped
                 continue
             worst = max(worst, numeric.solve_limb(ptw, cfg.g)[1])

@@ -45,6 +45,7 @@ __all__ = [
     "Figures",
     "Model",
     "NumericFigures",
+    "advance",
     "build",
     "closure_matrix",
     "contains",
@@ -57,10 +58,10 @@ __all__ = [
     "reference_config",
     "regular",
     "sample_configs",
-    "walk",
     "solve_limb",
     "to_palm_twists",
     "to_scaled_displacement",
+    "walk",
 ]
 
 
@@ -199,7 +200,8 @@ def closure_matrix(model: Model, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
     return A, r
 
 
-def _step(model: Model, cfg: Config, dx: np.ndarray) -> Config:
+def advance(model: Model, cfg: Config, dx: np.ndarray) -> Config:
+    """The configuration moved by ``dx`` (joint steps, then the object's twist, scaled units)."""
     theta = cfg.theta + dx[: model.n]
     g = screws.exp6(dx[model.n :]) @ cfg.g
     return Config(theta, g)
@@ -213,7 +215,7 @@ def project(model: Model, cfg: Config, max_iter: int = 60) -> Config:
         if res < NEWTON_TOL:
             return Config(cfg.theta, cfg.g, res)
         dx = -np.linalg.lstsq(A, r, rcond=None)[0]
-        cfg = _step(model, cfg, dx)
+        cfg = advance(model, cfg, dx)
     A, r = closure_matrix(model, cfg)
     res = float(np.abs(r).max()) if r.size else 0.0
     if res < 1e3 * NEWTON_TOL:
@@ -273,7 +275,7 @@ def walk(
         d *= step / max(np.linalg.norm(d), 1e-300)
         for _shrink in range(6):
             try:
-                cfg = project(model, _step(model, cfg, d))
+                cfg = project(model, advance(model, cfg, d))
                 break
             except NumericError:
                 d = d / 2
@@ -294,7 +296,7 @@ def regular(model: Model, cfg: Config, t: float = REG_STEP) -> bool:
     for j in range(K.shape[1]):
         for sign in (1.0, -1.0):
             try:
-                moved = project(model, _step(model, cfg, sign * t * K[:, j]))
+                moved = project(model, advance(model, cfg, sign * t * K[:, j]))
             except NumericError:
                 return False
             dtheta = moved.theta - cfg.theta - sign * t * K[: model.n, j]

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["render_derivation", "latex_expr"]
+__all__ = ["latex_expr", "render_derivation"]
 
 _VERDICT = {
     "finite": "finite (checked numerically)",

@@ -49,7 +49,7 @@ def draw_graph(res, path: str) -> str:
         (x1, y1), (x2, y2) = pos[u], pos[v]
         ax.plot([x1, x2], [y1, y2], color="0.45", lw=1.2, zorder=1)
         ax.text((x1 + x2) / 2, (y1 + y2) / 2 + 0.08, d["label"].split(" = ")[-1], ha="center", fontsize=7.5,
-                bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85))
+                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85})
     for n, (x, y) in pos.items():
         kind = g.nodes[n]["kind"]
         color = {"palm": "#4c72b0", "object": "#dd8452", "link": "#cccccc"}[kind]
@@ -65,7 +65,7 @@ def draw_graph(res, path: str) -> str:
         y = (len(serial) - 1) / 2 - k
         ax.plot([0, 0.5, 1], [0, 0.35 * y, 0], color="0.45", lw=1.2, zorder=1)
         ax.text(0.5, 0.35 * y, f"{s.label} = {s.result}", ha="center", va="center", fontsize=7.5,
-                bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85))
+                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85})
     # (c) final
     axc = axes[2]
     axc.plot([0, 1], [0, 0], color="0.45", lw=1.2)

@@ -57,6 +57,10 @@ class RunSummary:
     timings: dict
     table: pd.DataFrame
 
+    def to_dict(self) -> dict:
+        """The run's folder, counts and timings (the table is :attr:`table`)."""
+        return {"out": str(self.out), "counts": dict(self.counts), "timings": dict(self.timings)}
+
 
 # ------------------------------------------------------------------------- workers
 _CAT: generate.Catalog | None = None
@@ -297,8 +301,8 @@ def enumerate_space(
     t3 = time.perf_counter()
     counts = {
         "raw": cat.raw, "candidates": int(sum(cat.segment_sizes)), "streamed": total,
-        "unique": int(len(ranked)) if limit is None and space.sample is None else None,
-        "screened": int(len(ranked)), "feasible": int(ranked["feasible"].sum()) if len(ranked) else 0,
+        "unique": len(ranked) if limit is None and space.sample is None else None,
+        "screened": len(ranked), "feasible": int(ranked["feasible"].sum()) if len(ranked) else 0,
         "full": int((ranked["stage"] == "full").sum()) if len(ranked) else 0,
         "reference_singular": int(ranked["reference_singular"].sum()) if len(ranked) else 0,
         "not_converged": int((~ranked["converged"].astype(bool)).sum()) if len(ranked) else 0,

@@ -68,13 +68,13 @@ from handsearch.model.spec import HandSpec
 from handsearch.search.library import LIBRARY, Primitive, PrimitiveSpec
 
 __all__ = [
-    "Primitive",
     "LIBRARY",
-    "PrimitiveSpec",
+    "Primitive",
     "PrimitiveResult",
-    "product",
+    "PrimitiveSpec",
     "algebra",
     "meets",
+    "product",
 ]
 
 

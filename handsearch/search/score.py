@@ -31,11 +31,11 @@ from handsearch.search.space import Constraints, RankKey, Space
 
 __all__ = [
     "COLUMNS",
-    "screen_table",
     "feasibility",
-    "rank",
     "full_scores",
+    "rank",
     "round_sig",
+    "screen_table",
 ]
 
 #: column order of ranked tables (p_<primitive> columns follow ``primitives``)

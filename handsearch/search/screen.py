@@ -343,7 +343,7 @@ def _rename(name: str, finger: int) -> str:
 
 
 def _scale(ca: ChoiceArrays, L: np.ndarray, O: np.ndarray) -> np.ndarray:
-    B, m = L.shape
+    B = L.shape[0]
     P = ca.pts[L].reshape(B, -1, 3)
     P = np.concatenate([P, np.broadcast_to(O, (B, 1, 3))], 1)
     d = np.sqrt(((P[:, :, None, :] - P[:, None, :, :]) ** 2).sum(-1)).max((1, 2))
@@ -362,7 +362,7 @@ def _budget(J, valid, actuable, kmax, base_locked):
         rows = np.flatnonzero(inv == pi)
         pos = np.flatnonzero(pat)
         Jr = J[rows]
-        for size in range(0, min(kmax, len(pos)) + 1):
+        for size in range(min(kmax, len(pos)) + 1):
             for comb in itertools.combinations(pos, size):
                 act = np.zeros(m * kc, bool)
                 act[list(comb)] = True

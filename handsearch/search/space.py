@@ -64,14 +64,14 @@ from handsearch.model.spec import ContactType, JointType, Num, Vec
 from handsearch.search.library import LIBRARY, PrimitiveSpec, validate_motion
 
 __all__ = [
-    "AxisOption",
-    "FingerOptions",
+    "SCORE_COLUMNS",
     "Actuation",
-    "PrimitiveSpec",
+    "AxisOption",
     "Constraints",
+    "FingerOptions",
+    "PrimitiveSpec",
     "RankKey",
     "Space",
-    "SCORE_COLUMNS",
     "load_space",
     "loads",
     "space_from_mapping",
