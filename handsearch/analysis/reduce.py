@@ -52,6 +52,7 @@ from handsearch.core import geom, linalg
 from handsearch.core.tolerances import RANK_TOL
 from handsearch.engine import numeric
 from handsearch.engine.check import check
+from handsearch.model.pairs import Motion, Move
 from handsearch.model.spec import Contact, ContactType, Finger, HandSpec, JointType
 
 __all__ = ["Reduction", "Step", "constraint_graph", "finger_factors", "reduce_hand"]
@@ -137,52 +138,56 @@ def _label_axis(v) -> str:
     return sg.axis_label(v)
 
 
+_PALM_AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1)}
+
+
+def _motion_subgroup(m: Motion, axes, point, pitch, normal, name: str) -> Subgroup:
+    """The one-parameter subgroup of an elementary motion of a pair (exact geometry)."""
+    if m.axis in _PALM_AXES:
+        a = _PALM_AXES[m.axis]
+    elif m.axis in ("t1", "t2"):
+        a = geom.normal_plane_basis(geom.vec(normal))[m.axis == "t2"]
+    else:
+        a = axes[int(m.axis[-1])]
+    if m.move is Move.TRANSLATION:
+        return sg.T(a, axis_label=_label_axis(a))
+    if m.move is Move.SCREW:
+        return sg.H(point, a, pitch, point_label=name, axis_label=_label_axis(a))
+    return sg.R(point, a, point_label=name, axis_label=_label_axis(a))
+
+
+def _group_subgroup(word: str, axes, point, normal, name: str) -> Subgroup:
+    """A pair's whole subgroup, by its word in the pair table (``C``, ``S``, ``T2``)."""
+    if word == "C":
+        return sg.C(point, axes[0], point_label=name, axis_label=_label_axis(axes[0]))
+    if word == "S":
+        return sg.S(point, point_label=name)
+    if word == "T2":
+        return sg.T2(normal, axis_label=_label_axis(normal))
+    raise ValueError(f"no subgroup for the pair-table word {word!r}")
+
+
+def _pair_factors(kind, free, axes, point, pitch, normal, name) -> list[Subgroup]:
+    if kind.group and all(free):
+        return [_group_subgroup(w, axes, point, normal, name) for w in kind.group]
+    return [_motion_subgroup(m, axes, point, pitch, normal, name) for m, ok in zip(kind.motions, free) if ok]
+
+
 def finger_factors(finger: Finger, locked=()) -> list[Subgroup]:
     """The subgroups of a finger's pairs, palm to object; ``locked`` coordinates → ``{I}``.
 
-    A U joint gives two rotations about its axes (``{S2(N)}`` as a product); a sliding
-    contact ``{T2(n)}·{S(C)}``, a soft one two tangent rotations at C.
+    From the pair table (:mod:`handsearch.model.pairs`): a pair's subgroup when it is free
+    (``{C}``, ``{S}``, a sliding contact's ``{T2(n)}·{S(C)}``), else its free elementary
+    motions (a U joint's two rotations, a soft contact's two tangent rotations at C).
     """
     locked = set(locked)
     out: list[Subgroup] = []
     for j in finger.joints:
         free = [c not in locked for c in j.coordinates]
         p = geom.vec(j.point) if j.point is not None else None
-        if j.type is JointType.R and free[0]:
-            out.append(sg.R(p, j.axes[0], point_label=j.name, axis_label=_label_axis(j.axes[0])))
-        elif j.type is JointType.P and free[0]:
-            out.append(sg.T(j.axes[0], axis_label=_label_axis(j.axes[0])))
-        elif j.type is JointType.H and free[0]:
-            out.append(sg.H(p, j.axes[0], j.pitch, point_label=j.name, axis_label=_label_axis(j.axes[0])))
-        elif j.type is JointType.C:
-            a = j.axes[0]
-            if all(free):
-                out.append(sg.C(p, a, point_label=j.name, axis_label=_label_axis(a)))
-            elif free[0]:
-                out.append(sg.R(p, a, point_label=j.name, axis_label=_label_axis(a)))
-            elif free[1]:
-                out.append(sg.T(a, axis_label=_label_axis(a)))
-        elif j.type is JointType.U:
-            for a, ok in zip(j.axes, free):
-                if ok:
-                    out.append(sg.R(p, a, point_label=j.name, axis_label=_label_axis(a)))
-        elif j.type is JointType.S:
-            if all(free):
-                out.append(sg.S(p, point_label=j.name))
-            else:
-                for a, ok in zip(((1, 0, 0), (0, 1, 0), (0, 0, 1)), free):
-                    if ok:
-                        out.append(sg.R(p, a, point_label=j.name, axis_label=_label_axis(a)))
+        out += _pair_factors(j.kind, free, j.axes, p, j.pitch, None, j.name)
     c = finger.contact
-    cp = geom.vec(c.point)
-    if c.type is ContactType.POINT:
-        out.append(sg.S(cp, point_label=c.name))
-    elif c.type is ContactType.SLIDING:
-        out.append(sg.T2(c.normal, axis_label=_label_axis(c.normal)))
-        out.append(sg.S(cp, point_label=c.name))
-    elif c.type is ContactType.SOFT:
-        for t in geom.normal_plane_basis(geom.vec(c.normal)):
-            out.append(sg.R(cp, t, point_label=c.name, axis_label=_label_axis(t)))
+    out += _pair_factors(c.kind, [True] * c.type.dof, (), geom.vec(c.point), 0, c.normal, c.name)
     return out
 
 

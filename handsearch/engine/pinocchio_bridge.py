@@ -71,7 +71,8 @@ import pinocchio as pin
 
 from handsearch.core.tolerances import PINOCCHIO_RANK_RTOL
 from handsearch.errors import HandsearchError
-from handsearch.model.spec import ContactType, HandSpec, JointType, as_float
+from handsearch.model.pairs import Move
+from handsearch.model.spec import ContactType, HandSpec, as_float, motion_axis
 
 __all__ = [
     "RANK_RTOL",
@@ -137,6 +138,24 @@ def _se3(t) -> pin.SE3:
     return pin.SE3(np.eye(3), np.asarray(t, dtype=float))
 
 
+def _joint_chain(j, L: float) -> list[tuple[str, object]]:
+    """Pinocchio joints of one hand joint, from the pair table: one per elementary motion
+    (named by the joint's coordinates), or one spherical joint."""
+    if j.kind.pinocchio == "spherical":
+        return [(j.name, pin.JointModelSpherical())]
+    chain = []
+    for name, m in zip(j.coordinates, j.kind.motions):
+        a = _unit(motion_axis(m, j.axes))
+        if m.move is Move.ROTATION:
+            jm = pin.JointModelRevoluteUnaligned(a)
+        elif m.move is Move.TRANSLATION:
+            jm = pin.JointModelPrismaticUnaligned(a)
+        else:
+            jm = pin.JointModelHelicalUnaligned(a, float(j.pitch) / L)
+        chain.append((name, jm))
+    return chain
+
+
 def build_pinocchio(hand: HandSpec) -> PinocchioHand:
     """Pinocchio model of ``hand`` at its reference pose (lengths scaled by ``L``).
 
@@ -159,30 +178,7 @@ def build_pinocchio(hand: HandSpec) -> PinocchioHand:
         parent, origin = 0, np.zeros(3)
         for j in f.joints:
             p = origin if j.point is None else as_float(j.point) / L
-            t = j.type
-            if t is JointType.R:
-                chain = [(j.name, pin.JointModelRevoluteUnaligned(_unit(j.axes[0])))]
-            elif t is JointType.P:
-                chain = [(j.name, pin.JointModelPrismaticUnaligned(_unit(j.axes[0])))]
-            elif t is JointType.H:
-                chain = [
-                    (j.name, pin.JointModelHelicalUnaligned(_unit(j.axes[0]), float(j.pitch) / L))
-                ]
-            elif t is JointType.C:
-                a = _unit(j.axes[0])
-                n1, n2 = j.coordinates
-                chain = [
-                    (n1, pin.JointModelRevoluteUnaligned(a)),
-                    (n2, pin.JointModelPrismaticUnaligned(a)),
-                ]
-            elif t is JointType.U:
-                n1, n2 = j.coordinates
-                chain = [
-                    (n1, pin.JointModelRevoluteUnaligned(_unit(j.axes[0]))),
-                    (n2, pin.JointModelRevoluteUnaligned(_unit(j.axes[1]))),
-                ]
-            else:  # S
-                chain = [(j.name, pin.JointModelSpherical())]
+            chain = _joint_chain(j, L)
             for k, (name, jm) in enumerate(chain):
                 placement = _se3(p - origin) if k == 0 else pin.SE3.Identity()
                 parent = model.addJoint(parent, jm, placement, name)
@@ -307,7 +303,7 @@ def configuration(ph: PinocchioHand, joint_values=None, g=None) -> np.ndarray:
     q = ph.q0()
     values = dict(joint_values or {})
     for j in ph.hand.joints:  # an S joint's coordinates S.1, S.2, S.3 → one triple
-        if j.type is JointType.S and any(c in values for c in j.coordinates):
+        if j.kind.pinocchio == "spherical" and any(c in values for c in j.coordinates):
             values[j.name] = tuple(values.pop(c, 0.0) for c in j.coordinates)
     for name, val in values.items():
         jid = model.getJointId(name)

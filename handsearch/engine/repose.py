@@ -11,7 +11,8 @@ import numpy as np
 
 from handsearch.core import geom, screws
 from handsearch.engine.numeric import Config, build
-from handsearch.model.spec import Contact, ContactType, Finger, HandSpec
+from handsearch.model.pairs import Move
+from handsearch.model.spec import Contact, Finger, HandSpec
 
 __all__ = ["repose"]
 
@@ -48,39 +49,54 @@ def repose(hand: HandSpec, cfg: Config) -> HandSpec:
     fingers = []
     for i, f in enumerate(hand.fingers):
         theta = cfg.theta[model.offsets[i] : model.offsets[i + 1]]
-        tw = model.limbs[i]
+        moves = [screws.exp6(xi * t) for xi, t in zip(model.limbs[i], theta)]
         k = 0
         g = np.eye(4)
         joints = []
         for j in f.joints:
-            n = j.type.dof
             gp = palm(g)
-            R = gp[:3, :3]
             pt = None if j.point is None else fvec(screws.act(gp, [float(x) for x in j.point]))
-            if j.type.value == "U":
-                g_mid = palm(g @ screws.exp6(tw[k] * theta[k]))
-                axes = (fvec(R @ [float(x) for x in j.axes[0]]), fvec(g_mid[:3, :3] @ [float(x) for x in j.axes[1]]))
-            else:
-                axes = tuple(fvec(R @ [float(x) for x in a]) for a in j.axes)
-            joints.append(dataclasses.replace(j, axes=axes, point=pt, pitch=float(j.pitch)))
-            for _ in range(n):
-                g = g @ screws.exp6(tw[k] * theta[k])
-                k += 1
-        gp = palm(g)
-        c = f.contact
-        cpoint = [float(x) for x in c.point]
-        normal = None if c.normal is None else fvec(gp[:3, :3] @ [float(x) for x in c.normal])
-        if c.type is ContactType.SLIDING:  # the contact point has slid in the tangent plane
-            gs = g @ screws.exp6(tw[k] * theta[k]) @ screws.exp6(tw[k + 1] * theta[k + 1])
-            cpoint = screws.act(palm(gs), cpoint)
-        else:
-            cpoint = screws.act(gp, cpoint)
-        if c.type is ContactType.SOFT:  # the second tangent axis turned with the first rotation
-            t1, t2 = geom.normal_plane_basis_float(c.normal)
-            g1 = palm(g @ screws.exp6(tw[k] * theta[k]))
-            normal = fvec(np.cross(gp[:3, :3] @ t1, g1[:3, :3] @ t2))
-        contact = Contact(c.name, c.type, fvec(cpoint), normal)
-        fingers.append(Finger(f.name, tuple(joints), contact))
+            # each axis turns with the joint's coordinates before its motion if it is carried
+            # (a U joint's second axis), else with the finger before the joint
+            axes: dict[int, tuple] = {}
+            g_local = g
+            for m, e in zip(j.kind.motions, moves[k : k + j.type.dof]):
+                if m.axis.startswith("axis") and int(m.axis[-1]) not in axes:
+                    R = palm(g_local if m.carried else g)[:3, :3]
+                    axes[int(m.axis[-1])] = fvec(R @ [float(x) for x in j.axes[int(m.axis[-1])]])
+                g_local = g_local @ e
+            joints.append(dataclasses.replace(j, axes=tuple(axes[n] for n in sorted(axes)), point=pt,
+                                              pitch=float(j.pitch)))
+            for e in moves[k : k + j.type.dof]:
+                g = g @ e
+            k += j.type.dof
+        fingers.append(Finger(f.name, tuple(joints), _moved_contact(f.contact, g, moves[k:], palm, fvec)))
     gobj = palm(cfg.g)
     ref = fvec(screws.act(gobj, [float(x) for x in hand.reference]))
     return dataclasses.replace(hand, fingers=tuple(fingers), reference=ref, name=hand.name)
+
+
+def _moved_contact(c: Contact, g: np.ndarray, moves: list, palm, fvec) -> Contact:
+    """The contact carried by the finger (``g``) and by its own motions (``moves``).
+
+    The contact point moves with the pair's leading translations (a sliding contact has slid
+    in its tangent plane); the normal turns with the finger, or, for a pair with a carried
+    tangent axis (soft), is the cross product of its two tangent axes as moved.
+    """
+    gp = palm(g)
+    gs = g
+    for m, e in zip(c.kind.motions, moves):
+        if m.move is not Move.TRANSLATION:
+            break
+        gs = gs @ e
+    point = screws.act(palm(gs), [float(x) for x in c.point])
+    normal = None if c.normal is None else fvec(gp[:3, :3] @ [float(x) for x in c.normal])
+    if any(m.carried for m in c.kind.motions):
+        tangents = dict(zip(("t1", "t2"), geom.normal_plane_basis_float(c.normal)))
+        g_local, moved = g, {}
+        for m, e in zip(c.kind.motions, moves):
+            R = palm(g_local if m.carried else g)[:3, :3]
+            moved[m.axis] = R @ tangents[m.axis]
+            g_local = g_local @ e
+        normal = fvec(np.cross(moved["t1"], moved["t2"]))
+    return Contact(c.name, c.type, fvec(point), normal)

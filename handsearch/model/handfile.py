@@ -38,6 +38,7 @@ import yaml
 
 from handsearch.core.tolerances import GEOM_TOL
 from handsearch.errors import SpecError
+from handsearch.model.pairs import JOINTS
 from handsearch.model.reader import (
     AXES,
     DecimalText,
@@ -107,14 +108,7 @@ def _parallel(a: Vec, b: Vec) -> bool:
     return c <= GEOM_TOL * np.linalg.norm(fa) * np.linalg.norm(fb)
 
 
-JOINT_KEYS = {
-    JointType.R: ({"axis", "point"}, set()),
-    JointType.P: ({"axis"}, {"point"}),
-    JointType.H: ({"axis", "point", "pitch"}, set()),
-    JointType.C: ({"axis", "point"}, set()),
-    JointType.U: ({"axes", "point"}, set()),
-    JointType.S: ({"point"}, set()),
-}
+JOINT_KEYS = {t: (set(JOINTS[t.value].required), set(JOINTS[t.value].optional)) for t in JointType}
 
 
 def _joint(d: Any, source: str, key: str) -> Joint:

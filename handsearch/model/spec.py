@@ -26,6 +26,7 @@ import numpy as np
 
 from handsearch.core import geom, screws
 from handsearch.core.tolerances import GEOM_TOL
+from handsearch.model.pairs import CONTACTS, JOINTS, Motion, Move, PairKind
 
 __all__ = [
     "ACTUABLE_TYPES",
@@ -37,6 +38,8 @@ __all__ = [
     "JointType",
     "Num",
     "Vec",
+    "motion_axis",
+    "pair_twists",
 ]
 
 Num = Fraction | float
@@ -55,11 +58,11 @@ class JointType(enum.Enum):
 
     @property
     def dof(self) -> int:
-        return {"R": 1, "P": 1, "H": 1, "C": 2, "U": 2, "S": 3}[self.value]
+        return JOINTS[self.value].dof
 
 
 #: joint types whose coordinates are actuated by default and may be listed by ``actuators``
-ACTUABLE_TYPES = frozenset({JointType.R, JointType.P, JointType.H, JointType.U})
+ACTUABLE_TYPES = frozenset(t for t in JointType if JOINTS[t.value].actuable)
 
 
 class ContactType(enum.Enum):
@@ -72,12 +75,41 @@ class ContactType(enum.Enum):
 
     @property
     def dof(self) -> int:
-        return {"point": 3, "rigid": 0, "sliding": 5, "soft": 2}[self.value]
+        return CONTACTS[self.value].dof
 
 
 def as_float(v) -> np.ndarray:
     """Float array of an exact or float vector."""
     return np.array([float(x) for x in v], dtype=float)
+
+
+_PALM_AXES = {"x": np.eye(3)[0], "y": np.eye(3)[1], "z": np.eye(3)[2]}
+
+
+def motion_axis(m: Motion, axes: tuple, normal=None) -> np.ndarray:
+    """Float direction of an elementary motion of a pair (see :mod:`handsearch.model.pairs`)."""
+    if m.axis in _PALM_AXES:
+        return _PALM_AXES[m.axis]
+    if m.axis in ("t1", "t2"):
+        return geom.normal_plane_basis_float(normal)[m.axis == "t2"]
+    return as_float(axes[int(m.axis[-1])])
+
+
+def pair_twists(kind: PairKind, axes: tuple, point, pitch, normal=None) -> np.ndarray:
+    """Unit twists ``(dof, 6)`` of a pair's elementary motions at the reference pose."""
+    if not kind.motions:
+        return np.zeros((0, 6))
+    p = None if point is None else as_float(point)
+    out = []
+    for m in kind.motions:
+        a = motion_axis(m, axes, normal)
+        if m.move is Move.ROTATION:
+            out.append(screws.rotation_twist(a, p))
+        elif m.move is Move.TRANSLATION:
+            out.append(screws.translation_twist(a))
+        else:
+            out.append(screws.screw_twist(a, p, float(pitch)))
+    return np.stack(out)
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,27 +133,14 @@ class Joint:
         n = self.type.dof
         return (self.name,) if n == 1 else tuple(f"{self.name}.{i + 1}" for i in range(n))
 
+    @property
+    def kind(self) -> PairKind:
+        """The joint's row of the pair table (:mod:`handsearch.model.pairs`)."""
+        return JOINTS[self.type.value]
+
     def twists(self) -> np.ndarray:
         """Unit twists ``(k, 6)`` of the joint's coordinates at the reference pose."""
-        t = self.type
-        if t is JointType.R:
-            return screws.rotation_twist(as_float(self.axes[0]), as_float(self.point))[None]
-        if t is JointType.P:
-            return screws.translation_twist(as_float(self.axes[0]))[None]
-        if t is JointType.H:
-            return screws.screw_twist(
-                as_float(self.axes[0]), as_float(self.point), float(self.pitch)
-            )[None]
-        if t is JointType.C:
-            a = as_float(self.axes[0])
-            return np.stack(
-                [screws.rotation_twist(a, as_float(self.point)), screws.translation_twist(a)]
-            )
-        if t is JointType.U:
-            p = as_float(self.point)
-            return np.stack([screws.rotation_twist(as_float(a), p) for a in self.axes])
-        p = as_float(self.point)
-        return np.stack([screws.rotation_twist(e, p) for e in np.eye(3)])
+        return pair_twists(self.kind, self.axes, self.point, self.pitch)
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,22 +156,18 @@ class Contact:
     def coordinates(self) -> tuple[str, ...]:
         return tuple(f"{self.name}.{i + 1}" for i in range(self.type.dof))
 
+    @property
+    def kind(self) -> PairKind:
+        """The contact's row of the pair table (:mod:`handsearch.model.pairs`)."""
+        return CONTACTS[self.type.value]
+
     def twists(self) -> np.ndarray:
-        """Unit twists ``(k, 6)`` of the object's motion relative to the fingertip."""
-        p = as_float(self.point)
-        t = self.type
-        if t is ContactType.RIGID:
-            return np.zeros((0, 6))
-        if t is ContactType.POINT:
-            return np.stack([screws.rotation_twist(e, p) for e in np.eye(3)])
-        n = as_float(self.normal)
-        t1, t2 = geom.normal_plane_basis_float(n)
-        if t is ContactType.SOFT:
-            return np.stack([screws.rotation_twist(t1, p), screws.rotation_twist(t2, p)])
-        # translations first: the contact point slides in the fingertip's tangent plane, then
-        # the object turns about it -- the set {T2(n)}·{S(C)} = {g : g(C) ∈ C + plane}
-        rot = [screws.rotation_twist(e, p) for e in np.eye(3)]
-        return np.stack([screws.translation_twist(t1), screws.translation_twist(t2)] + rot)
+        """Unit twists ``(k, 6)`` of the object's motion relative to the fingertip.
+
+        A sliding contact translates first: the contact point slides in the fingertip's
+        tangent plane, then the object turns about it -- the set ``{T2(n)}·{S(C)}``.
+        """
+        return pair_twists(self.kind, (), self.point, 0, self.normal)
 
 
 @dataclass(frozen=True, slots=True)
