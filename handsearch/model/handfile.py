@@ -166,18 +166,10 @@ def _contact(d: Any, source: str, key: str) -> Contact:
     return Contact(name=name, type=ct, point=point, normal=normal)
 
 
-def hand_from_mapping(data: dict[str, Any], source: str, default_name: str = "hand") -> HandSpec:
-    """Validate a parsed hand mapping and build the spec."""
-    check_keys(data, {"name", "units", "object", "fingers", "actuated", "description"}, source, "", {"fingers"})
-    name = data.get("name", default_name)
-    if not isinstance(name, str) or not name.strip():
-        raise SpecError(source, "name", f"must be a non-empty string, got {show(name)}")
-    units = data.get("units", "mm")
-    if not isinstance(units, str):
-        raise SpecError(source, "units", f"must be a string such as mm, got {show(units)}")
-    fingers_raw = data["fingers"]
-    if not isinstance(fingers_raw, list) or not fingers_raw:
-        raise SpecError(source, "fingers", f"must be a non-empty list of fingers, got {show(fingers_raw)}")
+def _fingers(raw: Any, source: str) -> tuple[Finger, ...]:
+    """``fingers``: each finger's joints and contact, every name used once in the hand."""
+    if not isinstance(raw, list) or not raw:
+        raise SpecError(source, "fingers", f"must be a non-empty list of fingers, got {show(raw)}")
     seen: dict[str, str] = {}
 
     def claim(n: str, key: str) -> None:
@@ -186,7 +178,7 @@ def hand_from_mapping(data: dict[str, Any], source: str, default_name: str = "ha
         seen[n] = key
 
     fingers = []
-    for i, fd in enumerate(fingers_raw):
+    for i, fd in enumerate(raw):
         key = f"fingers[{i}]"
         check_keys(fd, {"name", "joints", "contact"}, source, key, {"contact"})
         fname = _name(fd.get("name", f"f{i + 1}"), source, f"{key}.name")
@@ -198,53 +190,69 @@ def hand_from_mapping(data: dict[str, Any], source: str, default_name: str = "ha
         for k, jd in enumerate(jr):
             j = _joint(jd, source, f"{key}.joints[{k}]")
             claim(j.name, f"{key}.joints[{k}].name")
+            if j.type is not JointType.P and j.point is None:
+                raise SpecError(source, f"{key}.joints[{k}].point", "is required")
             joints.append(j)
         c = _contact(fd["contact"], source, f"{key}.contact")
         claim(c.name, f"{key}.contact.name")
         fingers.append(Finger(name=fname, joints=tuple(joints), contact=c))
+    return tuple(fingers)
 
+
+def _actuated(data: dict[str, Any], fingers: tuple[Finger, ...], source: str) -> tuple[str, ...]:
+    """``actuated``: joint names (every coordinate) or coordinates; default every 1-DOF joint."""
+    if "actuated" not in data:
+        return tuple(c for f in fingers for j in f.joints if j.type in ACTUABLE_TYPES for c in j.coordinates)
     joints_by_name = {j.name: j for f in fingers for j in f.joints}
     coord_names = {c for f in fingers for c in f.coordinates}
-    if "actuated" in data:
-        ar = data["actuated"]
-        if not isinstance(ar, list):
-            raise SpecError(source, "actuated", f"must be a list of joint names, got {show(ar)}")
-        actuated: list[str] = []
-        for i, a in enumerate(ar):
-            k = f"actuated[{i}]"
-            if not isinstance(a, str):
-                raise SpecError(source, k, f"must be a joint name, got {show(a)}")
-            if a in joints_by_name:
-                new = list(joints_by_name[a].coordinates)
-            elif a in coord_names:
-                new = [a]
-            else:
-                raise SpecError(source, k, f"unknown joint '{a}' (known: {', '.join(sorted(joints_by_name))})")
-            for c in new:
-                if c in actuated:
-                    raise SpecError(source, k, f"joint coordinate '{c}' is listed twice")
-                actuated.append(c)
-    else:
-        actuated = [c for f in fingers for j in f.joints if j.type in ACTUABLE_TYPES for c in j.coordinates]
+    ar = data["actuated"]
+    if not isinstance(ar, list):
+        raise SpecError(source, "actuated", f"must be a list of joint names, got {show(ar)}")
+    actuated: list[str] = []
+    for i, a in enumerate(ar):
+        k = f"actuated[{i}]"
+        if not isinstance(a, str):
+            raise SpecError(source, k, f"must be a joint name, got {show(a)}")
+        if a in joints_by_name:
+            new = list(joints_by_name[a].coordinates)
+        elif a in coord_names:
+            new = [a]
+        else:
+            raise SpecError(source, k, f"unknown joint '{a}' (known: {', '.join(sorted(joints_by_name))})")
+        for c in new:
+            if c in actuated:
+                raise SpecError(source, k, f"joint coordinate '{c}' is listed twice")
+            actuated.append(c)
+    return tuple(actuated)
 
+
+def _reference(data: dict[str, Any], fingers: tuple[Finger, ...], source: str) -> Vec:
+    """``object.reference``: the object point O (default: the centroid of the contacts)."""
     obj = data.get("object", {})
     if not isinstance(obj, dict):
         raise SpecError(source, "object", f"must be a mapping such as {{reference: [0, 0, 60]}}, got {show(obj)}")
     check_keys(obj, {"reference"}, source, "object")
     if "reference" in obj:
-        reference = parse_vector(obj["reference"], source, "object.reference")
-    else:
-        pts = [f.contact.point for f in fingers]
-        reference = tuple(sum((p[i] for p in pts), Fraction(0)) / len(pts) for i in range(3))
-    for fi, f in enumerate(fingers):
-        for k, j in enumerate(f.joints):
-            if j.type is not JointType.P and j.point is None:
-                raise SpecError(source, f"fingers[{fi}].joints[{k}].point", "is required")
+        return parse_vector(obj["reference"], source, "object.reference")
+    pts = [f.contact.point for f in fingers]
+    return tuple(sum((p[i] for p in pts), Fraction(0)) / len(pts) for i in range(3))  # type: ignore[return-value]
+
+
+def hand_from_mapping(data: dict[str, Any], source: str, default_name: str = "hand") -> HandSpec:
+    """Validate a parsed hand mapping and build the spec."""
+    check_keys(data, {"name", "units", "object", "fingers", "actuated", "description"}, source, "", {"fingers"})
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not name.strip():
+        raise SpecError(source, "name", f"must be a non-empty string, got {show(name)}")
+    units = data.get("units", "mm")
+    if not isinstance(units, str):
+        raise SpecError(source, "units", f"must be a string such as mm, got {show(units)}")
+    fingers = _fingers(data["fingers"], source)
     return HandSpec(
         name=name.strip(),
-        fingers=tuple(fingers),
-        actuated=tuple(actuated),
-        reference=reference,  # type: ignore[arg-type]
+        fingers=fingers,
+        actuated=_actuated(data, fingers, source),
+        reference=_reference(data, fingers, source),
         units=units,
         source=source,
     )
