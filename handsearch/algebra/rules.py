@@ -5,7 +5,7 @@ geometry (``Fraction``) where the inputs are exact, and is derived from the Lie
 algebras rather than copied from a table, so every degenerate case (parallel or
 coincident axes, a point on an axis, equal points, equal pitches) comes out right:
 
-* :func:`includes` -- ``{A} ⊆ {B}`` (HERVE.md §1.2);
+* :func:`includes` -- ``{A} ⊆ {B}`` (Hervé's inclusion table);
 * :func:`intersect` -- ``{A} ∩ {B}``, always a subgroup (§1.4), with the rule used;
 * :func:`join` -- the smallest subgroup ``⟨A, B, …⟩`` containing the arguments;
 * :func:`product`, :func:`product3` -- ``{A}·{B}`` (``·{C}``) when that set *is* a
@@ -269,7 +269,7 @@ def _lower(label: str | None) -> str | None:
 
 # ---------------------------------------------------------------- inclusion
 def includes(a: Subgroup, b: Subgroup) -> bool:
-    """Whether ``{a} ⊆ {b}`` (HERVE.md §1.2): every twist of ``a``'s algebra is in ``b``'s.
+    """Whether ``{a} ⊆ {b}`` (Hervé's inclusion table): every twist of ``a``'s algebra is in ``b``'s.
 
     Examples
     --------
@@ -290,7 +290,7 @@ def includes(a: Subgroup, b: Subgroup) -> bool:
 
 # ---------------------------------------------------------------- intersection
 def intersect(a: Subgroup, b: Subgroup) -> Subgroup:
-    """The subgroup ``{a} ∩ {b}`` (HERVE.md §1.4); ``{I}`` when they share nothing.
+    """The subgroup ``{a} ∩ {b}`` (Hervé's intersection table); ``{I}`` when they share nothing.
 
     Examples
     --------
@@ -454,7 +454,7 @@ def product(a: Subgroup, b: Subgroup) -> Subgroup | None:
     """``{a}·{b}`` if that set is a subgroup (then it is ``⟨a, b⟩``), else ``None``.
 
     The product of two subgroups is a subgroup iff
-    ``dim a + dim b − dim(a ∩ b) = dim ⟨a, b⟩`` (HERVE.md §1.3, fact 2).
+    ``dim a + dim b − dim(a ∩ b) = dim ⟨a, b⟩`` (a fact of Lie subgroups).
 
     Examples
     --------

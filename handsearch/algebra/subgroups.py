@@ -1,6 +1,6 @@
 """Hervé's displacement subgroups as frozen values, and ordered products of them.
 
-The twelve types (DESIGN.md, HERVE.md §1.1), with the paper's notation as ``str``::
+The twelve types of Hervé (1978, 1999), with the paper's notation as ``str``::
 
     {I} {R(N, u)} {T(u)} {H(N, u, p)} {C(N, u)} {T2(n)} {T3} {G(n)} {Y(n, p)} {S(N)} {X(n)} {D}
 

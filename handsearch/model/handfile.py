@@ -270,10 +270,6 @@ def loads(text: str, source: str = "<string>", toml: bool = False) -> HandSpec:
 
 
 # --------------------------------------------------------------------------- writing
-def _num_out(x: Num):
-    if isinstance(x, Fraction):
-        return int(x) if x.denominator == 1 else (str(x) if len(str(float(x))) > 12 else float(x))
-    return float(x)
 
 
 def _exact_out(x: Num):

@@ -172,13 +172,6 @@ class Catalog:
     segment_sizes: tuple[int, ...]
     raw: int
 
-    @property
-    def n_choices(self) -> int:
-        return len(self.designs)
-
-    def choices_at(self, base: int) -> range:
-        return range(int(self.base_start[base]), int(self.base_start[base + 1]))
-
 
 # ------------------------------------------------------------------------ resolution
 def _radial(base: Vec) -> Vec:
