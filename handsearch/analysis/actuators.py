@@ -1,4 +1,8 @@
-"""Actuator sets: which K-subsets of a hand's 1-DOF joints make it rigid when locked.
+"""Actuator sets: which K-subsets of a hand's actuators make it rigid when locked.
+
+The actuators are :attr:`~handsearch.model.spec.HandSpec.actuable`: the 1-DOF joints, and
+each coupling as one actuator (locking it holds its group,
+:meth:`~handsearch.model.spec.HandSpec.lock_rows`).
 
 Examples
 --------
@@ -23,7 +27,7 @@ __all__ = ["ActuatorReport", "actuator_sets"]
 
 @dataclass(frozen=True, slots=True)
 class ActuatorReport:
-    """Which K-subsets of the 1-DOF joints make the hand rigid when locked."""
+    """Which K-subsets of the actuators make the hand rigid when locked."""
 
     hand: str
     size: int
@@ -42,14 +46,14 @@ class ActuatorReport:
 
 
 def actuator_sets(hand: HandSpec, size: int, seed: int = 0, samples: int = 5) -> ActuatorReport:
-    """Lock every ``size``-subset of the actuable coordinates and report what still moves.
+    """Lock every ``size``-subset of the actuators and report what still moves.
 
     Figures are generic (the mode over sampled configurations of the closed chain); the
     motion left is described at the reference pose.
     """
     joints = hand.actuable
     if not 0 <= size <= len(joints):
-        raise ValueError(f"--size must be between 0 and {len(joints)} (the hand's 1-DOF joints), got {size}")
+        raise ValueError(f"--size must be between 0 and {len(joints)} (the hand's actuators), got {size}")
     model = numeric.build(hand)
     configs = numeric.sample_configs(model, samples, seed)
     ref = numeric.reference_config(model)

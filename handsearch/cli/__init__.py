@@ -22,7 +22,7 @@ import argparse
 import sys
 
 from handsearch import __version__
-from handsearch.cli import bench, hand
+from handsearch.cli import bench, hand, urdf
 from handsearch.cli import enumerate as enumerate_cmd
 from handsearch.cli.runner import run_guarded
 
@@ -40,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
     hand.add_parsers(sub)
     enumerate_cmd.add_parser(sub)
     bench.add_parser(sub)
+    urdf.add_parser(sub)
     return p
 
 

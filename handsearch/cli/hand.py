@@ -9,10 +9,10 @@ from handsearch.errors import HandsearchError
 __all__ = ["add_parsers", "cmd_actuators", "cmd_analyze", "cmd_check"]
 
 
-def _hand(path: str):
-    from handsearch.model.handfile import load_hand
+def _hand(args):
+    from handsearch.cli.urdf import load_source
 
-    return load_hand(path)
+    return load_source(args)
 
 
 # --------------------------------------------------------------------------- analyze
@@ -67,9 +67,9 @@ def cmd_analyze(args) -> int:
 
     if args.samples < 1:
         raise HandsearchError(f"--samples must be at least 1, got {args.samples}")
-    hand = _hand(args.hand)
+    hand = _hand(args)
     res = analyze(hand, seed=args.seed, samples=args.samples)
-    if args.graph:
+    if args.graph and res.graph is not None:
         from handsearch.report.graph import draw_graph
 
         draw_graph(res, args.graph)
@@ -79,6 +79,9 @@ def cmd_analyze(args) -> int:
         print(_derivation_text(res, args.format))
     else:
         print(_analyze_text(res, args.derivation, args.format))
+    if args.graph and res.graph is None:  # coupled hands: the reduction (and its graph) did not run
+        raise HandsearchError(f"{args.hand}: --graph: no graph of kinematic constraints to draw "
+                              "(the symbolic reduction did not run; see the notes)")
     return 0
 
 
@@ -86,7 +89,7 @@ def cmd_analyze(args) -> int:
 def cmd_actuators(args) -> int:
     from handsearch.analysis.actuators import actuator_sets
 
-    hand = _hand(args.hand)
+    hand = _hand(args)
     try:
         rep = actuator_sets(hand, args.size, seed=args.seed)
     except ValueError as exc:
@@ -110,7 +113,7 @@ def cmd_check(args) -> int:
     from handsearch.algebra.expr import parse
     from handsearch.engine.check import check
 
-    hand = _hand(args.hand)
+    hand = _hand(args)
     product = parse(args.motion, hand)
     locked = hand.actuated if args.locked else ()
     res = check(hand, product, seed=args.seed, locked=locked)
@@ -133,6 +136,8 @@ def cmd_check(args) -> int:
 # ---------------------------------------------------------------------------- parser
 def add_parsers(sub) -> None:
     """Register ``analyze``, ``actuators`` and ``check`` on an argparse sub-parsers object."""
+    from handsearch.cli.urdf import add_source_options as urdf_options
+
     a = sub.add_parser("analyze", help="object DOF, motion, uncontrollable motion of a hand file")
     a.add_argument("hand", help="hand file (.yaml or .toml)")
     a.add_argument("--json", action="store_true", help="machine-readable output")
@@ -141,6 +146,7 @@ def add_parsers(sub) -> None:
     a.add_argument("--graph", metavar="PNG", help="draw the graph of kinematic constraints to a PNG")
     a.add_argument("--seed", type=int, default=0, help="seed of the generic-configuration samples")
     a.add_argument("--samples", type=int, default=5, help="generic configurations sampled (default 5)")
+    urdf_options(a)
     a.set_defaults(func=cmd_analyze)
 
     b = sub.add_parser("actuators", help="which K-subsets of joints make the hand rigid when locked")
@@ -148,6 +154,7 @@ def add_parsers(sub) -> None:
     b.add_argument("--size", type=int, required=True, help="number of joints locked (K)")
     b.add_argument("--json", action="store_true")
     b.add_argument("--seed", type=int, default=0)
+    urdf_options(b)
     b.set_defaults(func=cmd_actuators)
 
     c = sub.add_parser("check", help="test a claimed composition of the object's motion")
@@ -156,4 +163,5 @@ def add_parsers(sub) -> None:
     c.add_argument("--locked", action="store_true", help="test the uncontrollable motion (actuated joints locked)")
     c.add_argument("--json", action="store_true")
     c.add_argument("--seed", type=int, default=0)
+    urdf_options(c)
     c.set_defaults(func=cmd_check)

@@ -36,9 +36,10 @@ from handsearch.core.tolerances import (
     NEWTON_TOL,
     REG_RATIO,
     REG_STEP,
+    ZERO_ROTATION,
 )
-from handsearch.errors import NumericError
-from handsearch.model.spec import HandSpec
+from handsearch.errors import HandsearchError, NumericError
+from handsearch.model.spec import CouplingType, HandSpec
 
 __all__ = [
     "Config",
@@ -76,7 +77,11 @@ class Model:
     names: tuple[str, ...]  #: variable names, limb by limb (joint then contact coordinates)
     offsets: tuple[int, ...]  #: start of each limb in θ (len = n_limbs + 1)
     is_joint: np.ndarray  #: bool mask over θ: True for joint coordinates
-    actuated: np.ndarray  #: indices of actuated coordinates in θ
+    actuated: np.ndarray  #: indices of actuated coordinates in θ (coupled ones excluded)
+    #: (c, n) linkage-coupling constraints ``C θ = 0`` (unit rows); empty without couplings
+    couplings: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    #: (k, n) rows held at zero when every actuator is locked (coupled groups included)
+    actuated_rows: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     @property
     def n(self) -> int:
@@ -84,6 +89,10 @@ class Model:
 
     def index(self, coordinate: str) -> int:
         return self.names.index(coordinate)
+
+    def lock_rows(self, actuators) -> np.ndarray:
+        """Rows ``(k, n)`` of θ held at zero when ``actuators`` (coordinates or couplings) lock."""
+        return _rows(self.hand, self.hand.lock_rows(actuators), self.names, _factors(self.limbs, self.scale))
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -144,10 +153,21 @@ def build(hand: HandSpec, locked=()) -> Model:
     """Scaled screw model of ``hand``; ``locked`` joint coordinates are held at the reference.
 
     Holding a coordinate at its reference value removes its twist from the limb, so the
-    model with ``locked = hand.actuated`` describes the motions left uncontrollable.
+    model with ``locked = hand.actuated`` describes the motions left uncontrollable
+    (a linkage coupling's name holds its whole group).  Linkage couplings become linear
+    constraint rows ``Model.couplings`` of the closure equations (:func:`closure_matrix`);
+    ``Model.actuated_rows`` are the rows a locked set of every actuator holds at zero.
     """
     L = hand.length_scale()
     locked = set(locked)
+    for k in hand.couplings:  # a locked linkage actuator holds every joint of its group
+        if k.name in locked:
+            if k.type is not CouplingType.LINKAGE:
+                raise HandsearchError(
+                    f"{hand.source}: couplings: the tendon coupling '{k.name}' holds a combination of "
+                    "its joints when locked, which this computation cannot hold by removing joints"
+                )
+            locked = (locked - {k.name}) | set(k.joints)
     unknown = locked - set(hand.coordinates)
     if unknown:
         raise ValueError(f"cannot lock unknown joint coordinates {sorted(unknown)}")
@@ -160,8 +180,32 @@ def build(hand: HandSpec, locked=()) -> Model:
         names += kept + list(f.contact.coordinates)
         mask += [True] * len(kept) + [False] * len(f.contact.coordinates)
         offsets.append(offsets[-1] + len(tw))
-    act = np.array([names.index(a) for a in hand.actuated if a not in locked], dtype=int)
-    return Model(hand, L, tuple(limbs), tuple(names), tuple(offsets), np.array(mask, bool), act)
+    act = np.array([names.index(a) for a in hand.actuated if a not in locked and a in names], dtype=int)
+    factors = _factors(limbs, L)
+    C = _rows(hand, hand.constraint_rows(), names, factors)
+    locks = _rows(hand, hand.lock_rows(hand.actuated), names, factors)
+    return Model(hand, L, tuple(limbs), tuple(names), tuple(offsets), np.array(mask, bool), act, C, locks)
+
+
+def _factors(limbs, L: float) -> np.ndarray:
+    """Per θ coordinate: the physical coordinate's size per unit of θ (``L`` for slides)."""
+    return np.array([1.0 if np.linalg.norm(t[:3]) > ZERO_ROTATION else L for tw in limbs for t in tw])
+
+
+def _rows(hand: HandSpec, rows, names, factors) -> np.ndarray:
+    """Unit rows over θ of linear functionals of joint coordinates (locked ones dropped)."""
+    out = np.zeros((len(rows), len(names)))
+    known = set(hand.coordinates)
+    for i, row in enumerate(rows):
+        for c, v in row.items():
+            if c in names:
+                k = names.index(c)
+                out[i, k] = v * factors[k]
+            elif c not in known:
+                raise ValueError(f"cannot lock unknown joint coordinate or actuator '{c}'")
+            # else: removed by ``build(locked=...)``, held at 0: the term drops
+    norms = np.linalg.norm(out, axis=1)
+    return out[norms > 0] / norms[norms > 0, None]
 
 
 def fk(twists: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -185,11 +229,16 @@ def limb_jacobian(twists: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np
 def closure_matrix(model: Model, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
     """Jacobian ``A`` (6m × (n+6)) of the closure equations and their residual ``r``.
 
-    Columns: θ, then the object's spatial twist δ.  Row block i: ``J_i dθ_i − δ``.
+    Columns: θ, then the object's spatial twist δ.  Row block i: ``J_i dθ_i − δ``; then
+    the linkage couplings' rows ``C dθ`` (residual ``C θ``: the couplings are linear).
     """
     m = len(model.limbs)
-    A = np.zeros((6 * m, model.n + 6))
-    r = np.zeros(6 * m)
+    C = model.couplings
+    A = np.zeros((6 * m + len(C), model.n + 6))
+    r = np.zeros(6 * m + len(C))
+    if len(C):
+        A[6 * m :, : model.n] = C
+        r[6 * m :] = C @ cfg.theta
     ginv = screws.inv(cfg.g)
     for i, tw in enumerate(model.limbs):
         a, b = model.offsets[i], model.offsets[i + 1]
@@ -243,12 +292,13 @@ def figures_at(model: Model, cfg: Config, locked=None) -> Figures:
     A, _ = closure_matrix(model, cfg)
     K = linalg.kernel(A)
     obj = linalg.row_basis(K[model.n :].T)
-    idx = model.actuated if locked is None else np.array([model.index(c) for c in locked], int)
-    lock_rows = np.zeros((len(idx), model.n + 6))
-    lock_rows[np.arange(len(idx)), idx] = 1.0
+    rows = model.actuated_rows if locked is None else model.lock_rows(locked)
+    lock_rows = np.zeros((len(rows), model.n + 6))
+    if len(rows):
+        lock_rows[:, : model.n] = rows
     KL = linalg.kernel(np.vstack([A, lock_rows]))
     unc = linalg.row_basis(KL[model.n :].T)
-    names = tuple(model.names[i] for i in idx)
+    names = tuple(model.hand.actuated if locked is None else locked)
     return Figures(
         config_dof=K.shape[1],
         object_dof=obj.shape[0],

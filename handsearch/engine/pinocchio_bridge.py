@@ -81,6 +81,7 @@ __all__ = [
     "configuration",
     "constraint_jacobian",
     "constraint_residual",
+    "coupling_rows",
     "object_jacobian",
     "pinocchio_figures",
     "to_handsearch_twist",
@@ -363,6 +364,25 @@ def _row_basis(M: np.ndarray, rtol: float) -> np.ndarray:
     return Vt[:rank]
 
 
+def coupling_rows(ph: PinocchioHand, rows) -> np.ndarray:
+    """Velocity rows ``(k, nv)`` of linear functionals of joint coordinates (scaled units).
+
+    ``rows`` are mappings coordinate → coefficient in palm units, as
+    :meth:`~handsearch.spec.HandSpec.constraint_rows` and
+    :meth:`~handsearch.spec.HandSpec.lock_rows` give them; a slide's velocity is in
+    lengths / ``L`` here, so its coefficient is multiplied by ``L``.
+    """
+    slides = {c for j in ph.hand.joints for c, m in zip(j.coordinates, j.kind.motions)
+              if m.move is Move.TRANSLATION}
+    out = np.zeros((len(rows), ph.model.nv))
+    for i, row in enumerate(rows):
+        for name, v in row.items():
+            if name not in ph.coordinates:
+                raise HandsearchError(f"{ph.hand.source}: unknown joint coordinate '{name}'")
+            out[i, ph.coordinates[name]] = v * (ph.scale if name in slides else 1.0)
+    return out
+
+
 def pinocchio_figures(
     hand: HandSpec,
     rtol: float = RANK_RTOL,
@@ -381,7 +401,8 @@ def pinocchio_figures(
     method : {"constraints", "frames"}
         How the constraint Jacobian is formed (see :func:`constraint_jacobian`).
     locked : iterable of str, optional
-        Joint coordinates held for ``uncontrollable_dof`` (default ``hand.actuated``).
+        Actuators held for ``uncontrollable_dof`` (default ``hand.actuated``): joint
+        coordinates or coupling names.  Linkage couplings are constraint rows throughout.
     q : array_like, optional
         A configuration on the closure manifold (see :func:`configuration`); the
         default is the reference configuration.  It is not checked: see
@@ -407,19 +428,12 @@ def pinocchio_figures(
     4
     """
     ph = build_pinocchio(hand)
-    C = constraint_jacobian(ph, q, method=method)
+    C = np.vstack([constraint_jacobian(ph, q, method=method), coupling_rows(ph, hand.constraint_rows())])
     Jo = object_jacobian(ph, q)
-    nv = ph.model.nv
     K = _kernel(C, rtol)
     obj = _row_basis((Jo @ K).T, rtol)
     locked = tuple(hand.actuated if locked is None else locked)
-    idx = []
-    for name in locked:
-        if name not in ph.coordinates:
-            raise HandsearchError(f"{hand.source}: unknown joint coordinate '{name}'")
-        idx.append(ph.coordinates[name])
-    S = np.zeros((len(idx), nv))
-    S[np.arange(len(idx)), idx] = 1.0
+    S = coupling_rows(ph, hand.lock_rows(locked))
     KL = _kernel(np.vstack([C, S]), rtol)
     unc = _row_basis((Jo @ KL).T, rtol)
     sv = np.linalg.svd(C, compute_uv=False) if C.size else np.zeros(0)

@@ -51,9 +51,10 @@ from handsearch.model.reader import (
     show,
 )
 from handsearch.model.spec import (
-    ACTUABLE_TYPES,
     Contact,
     ContactType,
+    Coupling,
+    CouplingType,
     Finger,
     HandSpec,
     Joint,
@@ -123,6 +124,7 @@ def _joint(d: Any, source: str, key: str) -> Joint:
             source, f"{key}.type", f"must be one of R, P, H, C, U, S, got {show(d['type'])}"
         ) from None
     req, opt = JOINT_KEYS[jt]
+    opt = opt | {"source_name"} | ({"limits"} if jt.dof == 1 else set())
     check_keys(d, req | opt | {"name", "type"}, source, key, req | {"name"})
     name = _name(d["name"], source, f"{key}.name")
     axes: tuple[Vec, ...] = ()
@@ -143,11 +145,31 @@ def _joint(d: Any, source: str, key: str) -> Joint:
         pitch = parse_number(d["pitch"], source, f"{key}.pitch")
         if pitch == 0:
             raise SpecError(source, f"{key}.pitch", "must be non-zero (a helical pair of pitch 0 is type R)")
-    return Joint(name=name, type=jt, axes=axes, point=point, pitch=pitch)
+    limits = _limits(d["limits"], source, f"{key}.limits") if "limits" in d else None
+    return Joint(name=name, type=jt, axes=axes, point=point, pitch=pitch, limits=limits,
+                 source_name=_source_name(d, source, key))
+
+
+def _source_name(d: dict, source: str, key: str) -> str | None:
+    v = d.get("source_name")
+    if v is not None and (not isinstance(v, str) or isinstance(v, DecimalText) or not v):
+        raise SpecError(source, f"{key}.source_name", f"must be a non-empty string, got {show(v)}")
+    return v
+
+
+def _limits(v: Any, source: str, key: str) -> tuple[Num, Num]:
+    """``[lower, upper]``: travel from the reference pose, ``lower <= 0 <= upper``."""
+    rule = "must be [lower, upper] with lower <= 0 <= upper (travel from the reference pose)"
+    if not isinstance(v, list) or len(v) != 2:
+        raise SpecError(source, key, f"{rule}, got {show(v)}")
+    lo, hi = (parse_number(x, source, f"{key}[{i}]") for i, x in enumerate(v))
+    if not lo <= 0 <= hi:
+        raise SpecError(source, key, f"{rule}, got {show(v)}")
+    return lo, hi
 
 
 def _contact(d: Any, source: str, key: str) -> Contact:
-    check_keys(d, {"name", "type", "point", "normal"}, source, key, {"name", "point"})
+    check_keys(d, {"name", "type", "point", "normal", "source_name"}, source, key, {"name", "point"})
     name = _name(d["name"], source, f"{key}.name")
     try:
         ct = ContactType(str(d.get("type", "point")).strip())
@@ -163,7 +185,58 @@ def _contact(d: Any, source: str, key: str) -> Contact:
         normal = parse_axis(d["normal"], source, f"{key}.normal")
     elif "normal" in d:
         normal = parse_axis(d["normal"], source, f"{key}.normal")
-    return Contact(name=name, type=ct, point=point, normal=normal)
+    return Contact(name=name, type=ct, point=point, normal=normal, source_name=_source_name(d, source, key))
+
+
+def _couplings(raw: Any, source: str, fingers: tuple[Finger, ...]) -> tuple[Coupling, ...]:
+    """``couplings``: ``{name, joints: [...], ratios: [...], type: linkage|tendon}`` each."""
+    if not isinstance(raw, list):
+        raise SpecError(source, "couplings", f"must be a list of couplings, got {show(raw)}")
+    joints = {j.name: j for f in fingers for j in f.joints}
+    coords = {c: j for j in joints.values() for c in j.coordinates}
+    used = {f.name for f in fingers} | set(joints) | {f.contact.name for f in fingers}
+
+    def claim(n: str, key: str) -> None:
+        if n in used:
+            raise SpecError(source, key, f"duplicate name '{n}' (already a finger, joint, contact or coupling)")
+        used.add(n)
+
+    taken: dict[str, str] = {}
+    out = []
+    for i, d in enumerate(raw):
+        key = f"couplings[{i}]"
+        check_keys(d, {"name", "joints", "ratios", "type"}, source, key, {"name", "joints"})
+        name = _name(d["name"], source, f"{key}.name")
+        claim(name, f"{key}.name")
+        js = d["joints"]
+        if not isinstance(js, list) or len(js) < 2:
+            raise SpecError(source, f"{key}.joints", f"must be a list of at least 2 joint names, got {show(js)}")
+        names = []
+        for k, j in enumerate(js):
+            jk = f"{key}.joints[{k}]"
+            if not isinstance(j, str) or (j not in coords and j not in joints):
+                raise SpecError(source, jk, f"unknown joint '{j}' (known: {', '.join(sorted(joints))})")
+            jt = coords[j] if j in coords else joints[j]
+            if jt.type.dof != 1 and j not in coords:
+                raise SpecError(source, jk, f"must name one coordinate of the {jt.type.value} joint '{j}' "
+                                f"({', '.join(jt.coordinates)}), got '{j}'")
+            if j in taken:
+                raise SpecError(source, jk, f"joint '{j}' is already coupled (at {taken[j]})")
+            taken[j] = jk
+            names.append(j)
+        rr = d.get("ratios", [1] * len(names))
+        if not isinstance(rr, list) or len(rr) != len(names):
+            raise SpecError(source, f"{key}.ratios", f"must be a list of {len(names)} numbers (one per joint), got {show(rr)}")
+        ratios = tuple(parse_number(r, source, f"{key}.ratios[{k}]") for k, r in enumerate(rr))
+        for k, r in enumerate(ratios):
+            if r == 0:
+                raise SpecError(source, f"{key}.ratios[{k}]", "must be non-zero (drop the joint from the coupling instead)")
+        try:
+            ct = CouplingType(str(d.get("type", "linkage")).strip())
+        except ValueError:
+            raise SpecError(source, f"{key}.type", f"must be linkage or tendon, got {show(d['type'])}") from None
+        out.append(Coupling(name, tuple(names), ratios, ct))
+    return tuple(out)
 
 
 def _fingers(raw: Any, source: str) -> tuple[Finger, ...]:
@@ -199,12 +272,16 @@ def _fingers(raw: Any, source: str) -> tuple[Finger, ...]:
     return tuple(fingers)
 
 
-def _actuated(data: dict[str, Any], fingers: tuple[Finger, ...], source: str) -> tuple[str, ...]:
-    """``actuated``: joint names (every coordinate) or coordinates; default every 1-DOF joint."""
+def _actuated(
+    data: dict[str, Any], fingers: tuple[Finger, ...], couplings: tuple[Coupling, ...], source: str
+) -> tuple[str, ...]:
+    """``actuated``: joint names (every coordinate), coordinates or coupling names; default
+    every 1-DOF joint, a coupling in place of its joints (:attr:`HandSpec.actuable`)."""
     if "actuated" not in data:
-        return tuple(c for f in fingers for j in f.joints if j.type in ACTUABLE_TYPES for c in j.coordinates)
+        return HandSpec("", fingers, (), (0, 0, 0), couplings=couplings).actuable
     joints_by_name = {j.name: j for f in fingers for j in f.joints}
     coord_names = {c for f in fingers for c in f.coordinates}
+    coupled = {c: k.name for k in couplings for c in k.joints}
     ar = data["actuated"]
     if not isinstance(ar, list):
         raise SpecError(source, "actuated", f"must be a list of joint names, got {show(ar)}")
@@ -215,11 +292,13 @@ def _actuated(data: dict[str, Any], fingers: tuple[Finger, ...], source: str) ->
             raise SpecError(source, k, f"must be a joint name, got {show(a)}")
         if a in joints_by_name:
             new = list(joints_by_name[a].coordinates)
-        elif a in coord_names:
+        elif a in coord_names or any(a == c.name for c in couplings):
             new = [a]
         else:
             raise SpecError(source, k, f"unknown joint '{a}' (known: {', '.join(sorted(joints_by_name))})")
         for c in new:
+            if c in coupled:
+                raise SpecError(source, k, f"joint '{c}' is driven by coupling '{coupled[c]}': list '{coupled[c]}' instead")
             if c in actuated:
                 raise SpecError(source, k, f"joint coordinate '{c}' is listed twice")
             actuated.append(c)
@@ -240,7 +319,8 @@ def _reference(data: dict[str, Any], fingers: tuple[Finger, ...], source: str) -
 
 def hand_from_mapping(data: dict[str, Any], source: str, default_name: str = "hand") -> HandSpec:
     """Validate a parsed hand mapping and build the spec."""
-    check_keys(data, {"name", "units", "object", "fingers", "actuated", "description"}, source, "", {"fingers"})
+    check_keys(data, {"name", "units", "object", "fingers", "actuated", "description", "couplings"},
+               source, "", {"fingers"})
     name = data.get("name", default_name)
     if not isinstance(name, str) or not name.strip():
         raise SpecError(source, "name", f"must be a non-empty string, got {show(name)}")
@@ -248,13 +328,15 @@ def hand_from_mapping(data: dict[str, Any], source: str, default_name: str = "ha
     if not isinstance(units, str):
         raise SpecError(source, "units", f"must be a string such as mm, got {show(units)}")
     fingers = _fingers(data["fingers"], source)
+    couplings = _couplings(data["couplings"], source, fingers) if "couplings" in data else ()
     return HandSpec(
         name=name.strip(),
         fingers=fingers,
-        actuated=_actuated(data, fingers, source),
+        actuated=_actuated(data, fingers, couplings, source),
         reference=_reference(data, fingers, source),
         units=units,
         source=source,
+        couplings=couplings,
     )
 
 
@@ -310,18 +392,30 @@ def hand_to_dict(hand: HandSpec) -> dict[str, Any]:
                 d["point"] = _vec_out(j.point)
             if j.type is JointType.H:
                 d["pitch"] = _exact_out(j.pitch)
+            if j.limits is not None:
+                d["limits"] = [_exact_out(x) for x in j.limits]
+            if j.source_name is not None:
+                d["source_name"] = j.source_name
             joints.append(d)
         c: dict[str, Any] = {"name": f.contact.name, "type": f.contact.type.value, "point": _vec_out(f.contact.point)}
         if f.contact.normal is not None:
             c["normal"] = _axis_out(f.contact.normal)
+        if f.contact.source_name is not None:
+            c["source_name"] = f.contact.source_name
         fingers.append({"name": f.name, "joints": joints, "contact": c})
-    return {
+    out = {
         "name": hand.name,
         "units": hand.units,
         "object": {"reference": _vec_out(hand.reference)},
         "fingers": fingers,
         "actuated": list(hand.actuated),
     }
+    if hand.couplings:
+        out["couplings"] = [
+            {"name": k.name, "joints": list(k.joints), "ratios": [_exact_out(r) for r in k.ratios], "type": k.type.value}
+            for k in hand.couplings
+        ]
+    return out
 
 
 class _FlowListDumper(yaml.SafeDumper):

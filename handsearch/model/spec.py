@@ -32,6 +32,8 @@ __all__ = [
     "ACTUABLE_TYPES",
     "Contact",
     "ContactType",
+    "Coupling",
+    "CouplingType",
     "Finger",
     "HandSpec",
     "Joint",
@@ -126,6 +128,10 @@ class Joint:
     axes: tuple[Vec, ...] = ()
     point: Vec | None = None
     pitch: Num = 0
+    #: ``(lower, upper)`` travel from the reference pose (radians or lengths), or None
+    limits: tuple[Num, Num] | None = None
+    #: the joint's name in the file it was imported from (a URDF name may be no hand-file name)
+    source_name: str | None = None
 
     @property
     def coordinates(self) -> tuple[str, ...]:
@@ -151,6 +157,8 @@ class Contact:
     type: ContactType
     point: Vec
     normal: Vec | None = None
+    #: the fingertip frame it was imported from (URDF/MJCF), if any
+    source_name: str | None = None
 
     @property
     def coordinates(self) -> tuple[str, ...]:
@@ -192,12 +200,63 @@ class Finger:
         return np.concatenate([self.joint_twists(), self.contact.twists()])
 
 
+class CouplingType(enum.Enum):
+    """How one actuator drives a group of joints (see :class:`Coupling`)."""
+
+    LINKAGE = "linkage"  #: a mechanism (gears, linkage, URDF mimic): ``q_j = r_j·s`` always
+    TENDON = "tendon"  #: actuation only: the joints stay free; a locked actuator holds ``Σ r_j·q_j``
+
+
+@dataclass(frozen=True, slots=True)
+class Coupling:
+    """One actuator ``name`` driving several joint coordinates with ratios.
+
+    ``linkage``: the joints move together, ``q_j = ratios[j]·s`` (``s`` the actuator's
+    coordinate; lengths for P, radians otherwise).  This is a mechanical constraint of the
+    closed chain, so it also reduces the object's motion set; locking the actuator locks
+    every joint of the group, and while it is free the group moves along the one combined
+    twist ``Σ r_j·ξ_j``.  ``tendon``: the joints are mechanically free (an underactuated,
+    spring-loaded finger); the actuator sets the tendon excursion ``s = Σ r_j·q_j``
+    (``ratios`` are the moment arms), so locking it removes one coordinate of motion.
+
+    Examples
+    --------
+    >>> c = Coupling("M1", ("A1", "B1"), (1, 2))
+    >>> c.constraint_rows()
+    ({'A1': 2.0, 'B1': -1.0},)
+    >>> c.lock_rows()
+    ({'A1': 1.0}, {'B1': 1.0})
+    >>> Coupling("T1", ("A1", "B1"), (1, 2), CouplingType.TENDON).lock_rows()
+    ({'A1': 1.0, 'B1': 2.0},)
+    """
+
+    name: str
+    joints: tuple[str, ...]  #: joint coordinates (``A1``, ``U1.2`` ...)
+    ratios: tuple[Num, ...]
+    type: CouplingType = CouplingType.LINKAGE
+
+    def constraint_rows(self) -> tuple[dict[str, float], ...]:
+        """Linear constraints ``Σ c·q = 0`` the coupling adds to the mechanism (linkage only)."""
+        if self.type is not CouplingType.LINKAGE:
+            return ()
+        j0, r0 = self.joints[0], float(self.ratios[0])
+        return tuple({j0: float(r), j: -r0} for j, r in zip(self.joints[1:], self.ratios[1:]))
+
+    def lock_rows(self) -> tuple[dict[str, float], ...]:
+        """Linear functionals held at zero when the actuator is locked."""
+        if self.type is CouplingType.LINKAGE:
+            return tuple({j: 1.0} for j in self.joints)
+        return ({j: float(r) for j, r in zip(self.joints, self.ratios)},)
+
+
 @dataclass(frozen=True, slots=True)
 class HandSpec:
     """A hand: fingers (serial limbs) closing on one object, and its actuated coordinates.
 
-    ``actuated`` lists joint *coordinates* (``A1``, ``U1.1`` ...), already resolved from
-    the file's names.  ``reference`` is the object point O used by motion primitives.
+    ``actuated`` lists actuators: joint *coordinates* (``A1``, ``U1.1`` ...), already
+    resolved from the file's names, and the names of ``couplings`` (one actuator each;
+    their joints are not listed separately).  ``reference`` is the object point O used by
+    motion primitives.
     """
 
     name: str
@@ -206,6 +265,7 @@ class HandSpec:
     reference: Vec
     units: str = "mm"
     source: str = field(default="<memory>", compare=False)
+    couplings: tuple[Coupling, ...] = ()
 
     # -- names ---------------------------------------------------------------------------
     @property
@@ -219,8 +279,40 @@ class HandSpec:
 
     @property
     def actuable(self) -> tuple[str, ...]:
-        """The 1-DOF joints an actuator can drive: R, P, H and each rotation of a U."""
-        return tuple(c for j in self.joints if j.type in ACTUABLE_TYPES for c in j.coordinates)
+        """The actuators: 1-DOF joints (R, P, H, each rotation of a U) and couplings.
+
+        A coupling stands in for its joints, at the place of its first joint.
+        """
+        coupled = {c: k for k in self.couplings for c in k.joints}
+        out: list[str] = []
+        for j in self.joints:
+            for c in j.coordinates:
+                if c in coupled:
+                    if coupled[c].name not in out:
+                        out.append(coupled[c].name)
+                elif j.type in ACTUABLE_TYPES:
+                    out.append(c)
+        return tuple(out)
+
+    def coupling(self, name: str) -> Coupling | None:
+        """The coupling called ``name``, if any."""
+        return next((k for k in self.couplings if k.name == name), None)
+
+    def lock_rows(self, actuators) -> tuple[dict[str, float], ...]:
+        """Linear functionals of the joint coordinates held at zero when ``actuators`` lock.
+
+        A coordinate name locks itself; a coupling name locks its group
+        (:meth:`Coupling.lock_rows`).
+        """
+        rows: list[dict[str, float]] = []
+        for a in actuators:
+            k = self.coupling(a)
+            rows.extend(k.lock_rows() if k is not None else ({a: 1.0},))
+        return tuple(rows)
+
+    def constraint_rows(self) -> tuple[dict[str, float], ...]:
+        """Linear constraints ``Σ c·q = 0`` of the linkage couplings on the joint coordinates."""
+        return tuple(r for k in self.couplings for r in k.constraint_rows())
 
     def points(self) -> dict[str, Vec]:
         """Named points usable in motion expressions: joints, contacts and ``O``."""
@@ -245,13 +337,26 @@ class HandSpec:
         """The hand restricted to some fingers (used to check intermediate reductions)."""
         keep = tuple(f for f in self.fingers if f.name in set(finger_names))
         coords = {c for f in keep for c in f.coordinates}
+        couplings, names = [], set(coords)
+        for k in self.couplings:
+            pairs = [(j, r) for j, r in zip(k.joints, k.ratios) if j in coords]
+            if len(pairs) >= 2:
+                couplings.append(Coupling(k.name, *map(tuple, zip(*pairs)), k.type))
+                names.add(k.name)
+            elif pairs and k.name in self.actuated:  # one joint left: an ordinary actuator
+                names.add(pairs[0][0])
+        coupled = {j for k in couplings for j in k.joints}
+        actuated = [a for a in self.actuated if a in names and a not in coupled]
+        actuated += [j for k in self.couplings if k.name in self.actuated and k.name not in names
+                     for j in k.joints if j in names and j not in actuated]
         return HandSpec(
             name=f"{self.name}[{','.join(f.name for f in keep)}]",
             fingers=keep,
-            actuated=tuple(a for a in self.actuated if a in coords),
+            actuated=tuple(actuated),
             reference=self.reference,
             units=self.units,
             source=self.source,
+            couplings=tuple(couplings),
         )
 
     def cgk_mobility(self) -> int:
@@ -259,7 +364,8 @@ class HandSpec:
 
         Bodies: palm, one link per finger joint, the object.  Joints: every finger
         joint and every contact (a rigid contact welds the last link to the object,
-        which removes one body and one joint).
+        which removes one body and one joint).  A linkage coupling of ``k`` joints
+        removes ``k − 1`` freedoms (its constraint rows).
         """
         n = 2  # palm and object
         j = 0
@@ -270,4 +376,4 @@ class HandSpec:
             f += sum(jt.type.dof for jt in fg.joints)
             j += 1
             f += fg.contact.type.dof
-        return 6 * (n - 1 - j) + f
+        return 6 * (n - 1 - j) + f - len(self.constraint_rows())
