@@ -463,6 +463,21 @@ def test_mjcf_through_pinocchio(tmp_path):
     agrees_with_pinocchio(hand)
 
 
+def test_mjcf_joint_equality_becomes_a_coupling(tmp_path):
+    p = tmp_path / "m.xml"
+    p.write_text(MJCF.replace("</worldbody>", '</worldbody><equality><joint joint1="B1" joint2="A1" '
+                              'polycoef="0.1 -2 0 0 0"/></equality>'))
+    imp = import_text(p, "palm", ["tip1", "b2"], q={"A1": 0.2})
+    (k,) = imp.hand.couplings
+    assert k.joints == ("A1", "B1") and [float(r) for r in k.ratios] == [1, -2]
+    assert imp.q["B1"] == pytest.approx(0.1 - 2 * 0.2)
+    agrees_with_pinocchio(imp.hand)
+    p.write_text(MJCF.replace("</worldbody>", '</worldbody><equality><joint joint1="B1" joint2="A1" '
+                              'polycoef="0 1 0.5 0 0"/></equality>'))
+    with pytest.raises(SpecError, match="equality.joint.B1: is a nonlinear coupling"):
+        import_hand(p, "palm", ["tip1"])
+
+
 @pytest.mark.parametrize(("stem", "size", "rigid"), [("trifinger-edu", 6, 81), ("franka-hand", 1, 0),
                                                      ("robotiq-2f85-like", 1, 0), ("barrett-like", 2, 6)])
 def test_library_actuator_sets_match_the_readme(stem, size, rigid):

@@ -97,7 +97,7 @@ def cmd_actuators(args) -> int:
     if args.json:
         print(json.dumps(rep.to_dict(), indent=2, ensure_ascii=False))
         return 0
-    print(f"{rep.hand}: {rep.total} subsets of {rep.size} joints from {', '.join(hand.actuable)}")
+    print(f"{rep.hand}: {rep.total} subsets of {rep.size} actuators from {', '.join(hand.actuable)}")
     print(f"  rigid when locked ({len(rep.rigid)}):")
     for r in rep.rigid:
         print(f"    {', '.join(r)}")
@@ -149,9 +149,9 @@ def add_parsers(sub) -> None:
     urdf_options(a)
     a.set_defaults(func=cmd_analyze)
 
-    b = sub.add_parser("actuators", help="which K-subsets of joints make the hand rigid when locked")
+    b = sub.add_parser("actuators", help="which K-subsets of actuators make the hand rigid when locked")
     b.add_argument("hand")
-    b.add_argument("--size", type=int, required=True, help="number of joints locked (K)")
+    b.add_argument("--size", type=int, required=True, help="number of actuators locked (K)")
     b.add_argument("--json", action="store_true")
     b.add_argument("--seed", type=int, default=0)
     urdf_options(b)

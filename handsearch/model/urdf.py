@@ -19,8 +19,9 @@
   (``[lower − q, upper − q]``).
 * URDF ``mimic`` joints become ``linkage`` couplings (one actuator drives the leader and its
   followers, ``q_f = multiplier·q_leader + offset``; chains of mimics are followed to their
-  root).  A mimic naming no joint, a cyclic mimic, or ``--q`` given to a follower is an error.
-  MJCF equality constraints are not read.
+  root), and so do MJCF's linear joint equality constraints (``polycoef="c0 c1 0 0 0"``).  A
+  mimic naming no joint, a cyclic mimic, a nonlinear equality, or ``--q`` given to a
+  follower is an error.
 * Lengths are converted to millimetres (URDF and MJCF lengths are metres) and rounded to
   1e-6 mm; names that the hand-file rule rejects (``joint_0.0``) are sanitised
   deterministically (:func:`sanitize`), the original kept as ``source_name``.
@@ -225,13 +226,14 @@ def _captured_stderr():
 
 
 def _mimics(path: Path, src: str) -> dict[str, tuple[str, float, float]]:
-    """``{follower: (leader, multiplier, offset)}`` from a URDF's ``<mimic>`` tags."""
-    if path.suffix.lower() == ".xml":
-        return {}
+    """``{follower: (leader, multiplier, offset)}`` from a URDF's ``<mimic>`` tags (or MJCF's
+    linear ``<equality><joint>`` constraints)."""
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as exc:
         raise _err(src, "", f"is not valid XML: {exc}") from None
+    if path.suffix.lower() == ".xml":
+        return _mjcf_couplings(root, src)
     joints = {j.get("name"): j for j in root.iter("joint")}
     out = {}
     for name, j in joints.items():
@@ -247,6 +249,32 @@ def _mimics(path: Path, src: str) -> dict[str, tuple[str, float, float]]:
             out[name] = (leader, float(m.get("multiplier", 1)), float(m.get("offset", 0)))
         except ValueError:
             raise _err(src, f"joints.{name}.mimic", "multiplier and offset must be numbers") from None
+    return out
+
+
+def _mjcf_couplings(root, src: str) -> dict[str, tuple[str, float, float]]:
+    """MJCF ``<equality><joint joint1=F joint2=L polycoef="c0 c1 0 0 0"/>``: ``q_F = c1·q_L + c0``."""
+    names = {j.get("name") for j in root.iter("joint")}
+    out = {}
+    for eq in root.iter("equality"):
+        for e in eq.iter("joint"):
+            f, lead = e.get("joint1"), e.get("joint2")
+            key = f"equality.joint.{f}"
+            if e.get("active", "true") == "false":
+                continue
+            if f not in names:
+                raise _err(src, key, f"joint1 names joint '{f}', which does not exist")
+            if lead is None:
+                raise _err(src, key, "holds the joint at a constant (no joint2), which is not imported")
+            if lead not in names:
+                raise _err(src, key, f"joint2 names joint '{lead}', which does not exist")
+            try:
+                c = [float(x) for x in e.get("polycoef", "0 1 0 0 0").split()] + [0.0] * 5
+            except ValueError:
+                raise _err(src, key, "polycoef must be numbers") from None
+            if any(c[2:5]):
+                raise _err(src, key, f"is a nonlinear coupling (polycoef {' '.join(map(str, c[:5]))}); only linear ones are imported")
+            out[f] = (lead, c[1], c[0])
     return out
 
 
