@@ -61,6 +61,7 @@ import re
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -329,7 +330,7 @@ def _round_axis(v) -> tuple[float, float, float]:
     return tuple(round(float(x), _AXIS_DIGITS) + 0.0 for x in a)  # type: ignore[return-value]
 
 
-def import_hand(path, palm: str, tips, **options) -> HandSpec:
+def import_hand(path: str | Path, palm: str, tips: Sequence[str], **options) -> HandSpec:
     """The hand of a URDF (or MJCF ``.xml``) file as its hand file reads back.
 
     ``import_text(path, palm, tips, **options).hand``: see :func:`import_text`.
@@ -338,11 +339,11 @@ def import_hand(path, palm: str, tips, **options) -> HandSpec:
 
 
 def import_text(
-    path,
+    path: str | Path,
     palm: str,
-    tips,
-    q: dict | None = None,
-    tip_offsets=None,
+    tips: Sequence[str],
+    q: Mapping[str, float] | None = None,
+    tip_offsets: Sequence[Sequence[float]] | None = None,
     contact: str | ContactType = "point",
     name: str | None = None,
     command: str = "",
@@ -455,7 +456,7 @@ def _chains(model, src: str, palm_id: int, palm: str, tips) -> list[list[int]]:
     return chains
 
 
-def _pose(model, src: str, mimics, q: dict):
+def _pose(model, src: str, mimics, q: Mapping[str, float]):
     """Every 1-DOF joint's value (given, mimicking, or :func:`default_value`) and its limits."""
     by_name = {model.names[j]: j for j in range(1, model.njoints)}
     lo, hi = model.lowerPositionLimit, model.upperPositionLimit
