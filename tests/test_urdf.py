@@ -488,3 +488,10 @@ def test_graph_of_a_coupled_hand_is_refused_after_the_analysis(tmp_path, capsys)
     assert main(["analyze", str(REAL / "robotiq-2f85-like.yaml"), "--graph", str(tmp_path / "g.png")]) == 2
     out = capsys.readouterr()
     assert "object DOF          1" in out.out and "--graph: no graph of kinematic constraints" in out.err
+
+
+def test_check_of_a_claim_with_every_linkage_locked(capsys):
+    """Locked, a linkage group is removed whole, so check can judge the uncontrollable motion."""
+    hand = str(REAL / "robotiq-2f85-like.yaml")
+    assert main(["check", hand, "--motion", "R(C1,c1c2)", "--locked", "--json"]) == 0
+    assert '"verdict": "finite"' in capsys.readouterr().out
