@@ -256,8 +256,8 @@ def test_cli_analyzes_urdf_directly(tmp_path, capsys):
     assert d["object_dof"] == 3 and d["actuated"] == ["f1_A", "mimic_f1_B", "f2_A"]
     assert main(["actuators", *src, "--size", "1"]) == 0
     assert "mimic_f1_B" in capsys.readouterr().out
-    assert main(["check", *src, "--motion", "T(z)"]) == 2
-    assert "check does not model coupled joints" in capsys.readouterr().err
+    assert main(["check", *src, "--motion", "R(C1,c1c2)", "--locked", "--json"]) == 0
+    assert '"verdict": "finite"' in capsys.readouterr().out
 
 
 def test_soft_contacts_get_a_normal_towards_the_centroid(tmp_path):
@@ -488,6 +488,21 @@ def test_graph_of_a_coupled_hand_is_refused_after_the_analysis(tmp_path, capsys)
     assert main(["analyze", str(REAL / "robotiq-2f85-like.yaml"), "--graph", str(tmp_path / "g.png")]) == 2
     out = capsys.readouterr()
     assert "object DOF          1" in out.out and "--graph: no graph of kinematic constraints" in out.err
+
+
+def test_check_solves_coupled_limbs_together():
+    """The Franka fingers close together (mimic): the object cannot slide along y between
+    them, though it can with the fingers uncoupled; its rotation about c1c2 stays finite."""
+    from handsearch.algebra.expr import parse
+    from handsearch.engine.check import check
+
+    hand = load_hand(REAL / "franka-hand.yaml")
+    free = dataclasses.replace(hand, couplings=(), actuated=tuple(j.name for j in hand.joints))
+    assert check(hand, parse("T(y)", hand)).contained == "no"
+    assert check(free, parse("T(y)", free)).contained == "finite"
+    assert check(hand, parse("R(C1,c1c2)", hand)).verdict == "finite"
+    res = analyze(two_finger("tendon"))  # a locked tendon holds one combination: check holds it too
+    assert (res.uncontrollable_motion, res.uncontrollable_verdict) == ("{R(C1, c1c2)}", "finite")
 
 
 def test_check_of_a_claim_with_every_linkage_locked(capsys):

@@ -25,7 +25,7 @@ from handsearch.analysis.reduce import reduce_hand
 from handsearch.engine import numeric
 from handsearch.engine.check import check, conditioning
 from handsearch.engine.repose import repose
-from handsearch.model.spec import CouplingType, HandSpec
+from handsearch.model.spec import HandSpec
 
 __all__ = ["AnalysisResult", "analyze"]
 
@@ -84,13 +84,6 @@ def _verify(hand: HandSpec, d: Description, locked=(), seed: int = 0) -> str:
     if d.subgroup is None:
         return "numeric"
     return check(hand, Product((d.subgroup,)) if d.subgroup.dim else Product(()), seed=seed, locked=locked).verdict
-
-
-def _uncoupled_when_locked(hand: HandSpec) -> bool:
-    """Locking every actuator leaves no coupling for :func:`check` to model."""
-    if any(k.type is not CouplingType.LINKAGE and k.name in hand.actuated for k in hand.couplings):
-        return False
-    return not len(numeric.build(hand, locked=hand.actuated).couplings)
 
 
 def _pick(fig: numeric.NumericFigures, attr: str) -> tuple[np.ndarray, bool]:
@@ -157,15 +150,12 @@ def _figure_notes(hand: HandSpec, fig: numeric.NumericFigures) -> list[str]:
     return notes
 
 
-def _described(
-    hand: HandSpec, fig, attr: str, seed: int, locked=(), checkable: bool = True
-) -> tuple[Description, str]:
+def _described(hand: HandSpec, fig, attr: str, seed: int, locked=()) -> tuple[Description, str]:
     """Stage 2: a twist space in subgroup notation, with its verdict (``numeric`` when the
-    twists come from a generic configuration rather than the reference pose, or when
-    ``check`` cannot model the hand's couplings)."""
+    twists come from a generic configuration rather than the reference pose)."""
     tw, at_ref = _pick(fig, attr)
     d = describe(tw, hand.points())
-    return d, (_verify(hand, d, locked=locked, seed=seed) if at_ref and checkable else "numeric")
+    return d, (_verify(hand, d, locked=locked, seed=seed) if at_ref else "numeric")
 
 
 def _reduction(hand: HandSpec, fig, seed: int, notes: list[str]):
@@ -197,10 +187,8 @@ def analyze(
     """
     fig = numeric.figures(hand, samples=samples, seed=seed) if figures is None else figures
     notes = _figure_notes(hand, fig)
-    linked = bool(hand.constraint_rows())  # tendon couplings leave the mechanism (and check) alone
-    motion, m_verdict = _described(hand, fig, "object_twists", seed, checkable=not linked)
-    unc, u_verdict = _described(hand, fig, "uncontrollable_twists", seed, locked=hand.actuated,
-                                checkable=_uncoupled_when_locked(hand))
+    motion, m_verdict = _described(hand, fig, "object_twists", seed)
+    unc, u_verdict = _described(hand, fig, "uncontrollable_twists", seed, locked=hand.actuated)
     motion_text, motion_prose = motion.notation, motion.prose
     derivation: tuple = ()
     graph = None
@@ -208,7 +196,7 @@ def analyze(
         notes.append(
             "the hand has coupled joints (" + ", ".join(k.name for k in hand.couplings) + "): the symbolic "
             "reduction does not model couplings, so the motion is the numeric engine's description "
-            "(linkage couplings as constraints of the mechanism), not a derived product"
+            "(linkage couplings as constraints of the mechanism, checked with them), not a derived product"
         )
     if symbolic and not hand.couplings:
         red = _reduction(hand, fig, seed, notes)

@@ -37,7 +37,7 @@ from handsearch.algebra.subgroups import Product
 from handsearch.core import linalg
 from handsearch.core.tolerances import FINITE_TOL, GEOM_TOL, RANK_TOL
 from handsearch.engine import numeric
-from handsearch.errors import HandsearchError, NumericError
+from handsearch.errors import NumericError
 from handsearch.model.spec import HandSpec
 
 __all__ = ["FINITE_TOL", "SCALES", "CheckResult", "check", "check_model", "product_dim", "product_twists"]
@@ -202,23 +202,13 @@ def check_model(model: numeric.Model, product: Product, seed: int = 0, direction
     )
 
 
-def _uncoupled(model: numeric.Model) -> numeric.Model:
-    """``model`` itself; an error if a free linkage coupling ties limbs the IK solves apart."""
-    if len(model.couplings):
-        raise HandsearchError(
-            f"{model.hand.source}: couplings: check does not model coupled joints (each limb's "
-            "inverse kinematics is solved on its own); analyze and actuators do"
-        )
-    return model
-
-
 def check(hand: HandSpec, product: Product, seed: int = 0, locked=(), directions: int = 6) -> CheckResult:
     """Is the object's motion set near the reference equal to ``product``?
 
     ``locked`` joint coordinates are held at their reference values first, so
     ``check(hand, P, locked=hand.actuated)`` tests a claim about the uncontrollable motion.
     """
-    model = _uncoupled(numeric.build(hand, locked=locked))
+    model = numeric.build(hand, locked=locked)
     res = check_model(model, product, seed=seed, directions=directions)
     return CheckResult(**{**{f: getattr(res, f) for f in res.__slots__}, "locked": tuple(locked)})
 
@@ -237,7 +227,7 @@ def contained_in_motion(hand: HandSpec, product: Product, seed: int = 0, locked=
     >>> contained_in_motion(hand, parse("G(y)", hand)), contained_in_motion(hand, parse("T(y)", hand))
     ('finite', 'no')
     """
-    model = _uncoupled(numeric.build(hand, locked=locked))
+    model = numeric.build(hand, locked=locked)
     rng = np.random.default_rng(seed)
     scales = adapted_scales(model)
     ptw = product_twists(model, product)

@@ -38,7 +38,7 @@ from handsearch.core.tolerances import (
     REG_STEP,
     ZERO_ROTATION,
 )
-from handsearch.errors import HandsearchError, NumericError
+from handsearch.errors import NumericError
 from handsearch.model.spec import CouplingType, HandSpec
 
 __all__ = [
@@ -59,6 +59,7 @@ __all__ = [
     "reference_config",
     "regular",
     "sample_configs",
+    "solve_coupled",
     "solve_limb",
     "to_palm_twists",
     "to_scaled_displacement",
@@ -154,20 +155,21 @@ def build(hand: HandSpec, locked=()) -> Model:
 
     Holding a coordinate at its reference value removes its twist from the limb, so the
     model with ``locked = hand.actuated`` describes the motions left uncontrollable
-    (a linkage coupling's name holds its whole group).  Linkage couplings become linear
-    constraint rows ``Model.couplings`` of the closure equations (:func:`closure_matrix`);
-    ``Model.actuated_rows`` are the rows a locked set of every actuator holds at zero.
+    (a linkage coupling's name removes its whole group).  Linkage couplings, and the
+    combination a locked tendon holds, become linear constraint rows ``Model.couplings`` of
+    the closure equations (:func:`closure_matrix`); ``Model.actuated_rows`` are the rows a
+    locked set of every actuator holds at zero.
     """
     L = hand.length_scale()
     locked = set(locked)
-    for k in hand.couplings:  # a locked linkage actuator holds every joint of its group
+    held = []  # locked tendons: the combination they hold joins the constraint rows
+    for k in hand.couplings:
         if k.name in locked:
-            if k.type is not CouplingType.LINKAGE:
-                raise HandsearchError(
-                    f"{hand.source}: couplings: the tendon coupling '{k.name}' holds a combination of "
-                    "its joints when locked, which this computation cannot hold by removing joints"
-                )
-            locked = (locked - {k.name}) | set(k.joints)
+            locked.discard(k.name)
+            if k.type is CouplingType.LINKAGE:  # a locked linkage holds every joint of its group
+                locked |= set(k.joints)
+            else:
+                held.extend(k.lock_rows())
     unknown = locked - set(hand.coordinates)
     if unknown:
         raise ValueError(f"cannot lock unknown joint coordinates {sorted(unknown)}")
@@ -182,7 +184,7 @@ def build(hand: HandSpec, locked=()) -> Model:
         offsets.append(offsets[-1] + len(tw))
     act = np.array([names.index(a) for a in hand.actuated if a not in locked and a in names], dtype=int)
     factors = _factors(limbs, L)
-    C = _rows(hand, hand.constraint_rows(), names, factors)
+    C = _rows(hand, hand.constraint_rows() + tuple(held), names, factors)
     locks = _rows(hand, hand.lock_rows(hand.actuated), names, factors)
     return Model(hand, L, tuple(limbs), tuple(names), tuple(offsets), np.array(mask, bool), act, C, locks)
 
@@ -395,6 +397,32 @@ def figures(hand: HandSpec, samples: int = 5, seed: int = 0, locked=None) -> Num
 
 
 # ------------------------------------------------------------------------ membership
+def _levenberg_marquardt(f, theta: np.ndarray, max_iter: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """Minimise ``|r(θ)|²`` from ``θ``; ``f(θ) -> (J, r)``.  Returns ``θ`` and its residual vector."""
+    k = len(theta)
+    lam = 1e-6
+    J, r = f(theta)
+    cost = float(r @ r)
+    for _ in range(max_iter):
+        if cost < 1e-28:
+            break
+        H = J.T @ J
+        gvec = J.T @ r
+        dtheta = -np.linalg.solve(H + lam * (np.eye(k) + np.diag(np.diag(H))), gvec)
+        J2, r2 = f(theta + dtheta)
+        c2 = float(r2 @ r2)
+        if c2 < cost:
+            theta, J, r, cost = theta + dtheta, J2, r2, c2
+            lam = max(lam / 10, 1e-12)
+            if np.linalg.norm(dtheta) < 1e-15:
+                break
+        else:
+            lam *= 10
+            if lam > 1e8:
+                break
+    return theta, r
+
+
 def solve_limb(
     twists: np.ndarray, g: np.ndarray, theta0=None, max_iter: int = 200
 ) -> tuple[np.ndarray, float]:
@@ -407,33 +435,50 @@ def solve_limb(
     ginv = screws.inv(g)
     if k == 0:
         return theta, float(np.linalg.norm(screws.log6(ginv)))
-    lam = 1e-6
-    J, gi = limb_jacobian(twists, theta)
-    r = screws.log6(gi @ ginv)
-    cost = float(r @ r)
-    for _ in range(max_iter):
-        if cost < 1e-28:
-            break
-        H = J.T @ J
-        gvec = J.T @ r
-        dtheta = -np.linalg.solve(H + lam * (np.eye(k) + np.diag(np.diag(H))), gvec)
-        J2, gi2 = limb_jacobian(twists, theta + dtheta)
-        r2 = screws.log6(gi2 @ ginv)
-        c2 = float(r2 @ r2)
-        if c2 < cost:
-            theta, J, r, cost = theta + dtheta, J2, r2, c2
-            lam = max(lam / 10, 1e-12)
-            if np.linalg.norm(dtheta) < 1e-15:
-                break
-        else:
-            lam *= 10
-            if lam > 1e8:
-                break
-    return theta, float(np.sqrt(cost))
+
+    def f(th):
+        J, gi = limb_jacobian(twists, th)
+        return J, screws.log6(gi @ ginv)
+
+    theta, r = _levenberg_marquardt(f, theta, max_iter)
+    return theta, float(np.linalg.norm(r))
+
+
+def solve_coupled(model: Model, g: np.ndarray, max_iter: int = 200) -> tuple[np.ndarray, float]:
+    """Inverse kinematics of every limb at once, with the linkage couplings ``C θ = 0``.
+
+    The limbs share the coupled joints' motion, so they cannot be solved one by one.
+    Returns ``θ`` and the largest residual: a limb's ``|log(F_i(θ_i) g⁻¹)|`` or ``|C θ|``.
+    """
+    ginv = screws.inv(g)
+    m = len(model.limbs)
+    C = model.couplings
+
+    def f(th):
+        J = np.zeros((6 * m + len(C), model.n))
+        r = np.zeros(6 * m + len(C))
+        for i, tw in enumerate(model.limbs):
+            a, b = model.offsets[i], model.offsets[i + 1]
+            Ji, gi = limb_jacobian(tw, th[a:b])
+            J[6 * i : 6 * i + 6, a:b] = Ji
+            r[6 * i : 6 * i + 6] = screws.log6(gi @ ginv)
+        J[6 * m :] = C
+        r[6 * m :] = C @ th
+        return J, r
+
+    theta, r = _levenberg_marquardt(f, np.zeros(model.n), max_iter)
+    parts = [r[6 * i : 6 * i + 6] for i in range(m)] + [r[6 * m :]]
+    return theta, max(float(np.linalg.norm(p)) for p in parts)
 
 
 def member_residual(model: Model, g: np.ndarray) -> float:
-    """Largest limb residual of reaching object displacement ``g`` (scaled units)."""
+    """Largest limb residual of reaching object displacement ``g`` (scaled units).
+
+    Limbs are solved one by one, or all at once when linkage couplings tie them
+    (:func:`solve_coupled`).
+    """
+    if len(model.couplings):
+        return solve_coupled(model, g)[1]
     return max(solve_limb(tw, g)[1] for tw in model.limbs)
 
 
