@@ -211,10 +211,18 @@ def _build(path: Path, src: str):
 
 @contextlib.contextmanager
 def _captured_stderr():
-    """Collect what C++ code writes on file descriptor 2 (a list of lines once done)."""
+    """Collect what C++ code writes on file descriptor 2 (a list of lines once done).
+
+    The descriptor is process-wide: for the duration of a model build, whatever any thread
+    writes there is collected too (and logged as a warning when the build succeeds).
+    """
     lines: list[str] = []
     sys.stderr.flush()
-    saved = os.dup(2)
+    try:
+        saved = os.dup(2)
+    except OSError:  # no descriptor 2 to capture
+        yield lines
+        return
     with tempfile.TemporaryFile(mode="w+b") as tmp:
         os.dup2(tmp.fileno(), 2)
         try:
