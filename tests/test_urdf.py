@@ -520,3 +520,15 @@ def test_check_of_a_claim_with_every_linkage_locked(capsys):
 def test_coupled_library_motions_as_the_readme_says(stem, motion, verdict):
     res = analyze(load_hand(REAL / f"{stem}.yaml"))
     assert (res.motion, res.motion_verdict, res.derivation) == (motion, verdict, ())
+
+
+def test_subhand_keeps_the_couplings_it_contains():
+    hand = two_finger("linkage")
+    assert hand.subhand(["f1"]).couplings == hand.couplings and hand.subhand(["f1"]).actuated == ("M1",)
+    assert hand.subhand(["f2"]).couplings == () and hand.subhand(["f2"]).actuated == ("A2", "B2")
+    d = read_mapping(ROOT / "search_spaces" / "hands" / "2F-2RR.yaml")
+    d["couplings"] = [{"name": "K", "joints": ["A1", "A2"]}]
+    d["actuated"] = ["K", "B1", "B2"]
+    cross = hand_from_mapping(d, "k.yaml")
+    sub = cross.subhand(["f1"])  # one joint of K left: an ordinary actuated joint
+    assert sub.couplings == () and sub.actuated == ("B1", "A1")
