@@ -532,3 +532,11 @@ def test_subhand_keeps_the_couplings_it_contains():
     cross = hand_from_mapping(d, "k.yaml")
     sub = cross.subhand(["f1"])  # one joint of K left: an ordinary actuated joint
     assert sub.couplings == () and sub.actuated == ("B1", "A1")
+
+
+@pytest.mark.slow
+def test_allegro_actuator_sets_match_the_readme():
+    hand = load_hand(REAL / "allegro.yaml")
+    assert actuator_sets(hand, 6).rigid == ()
+    assert actuator_sets(hand, 7).rigid == (("joint_0_0", "joint_4_0", "joint_8_0", "joint_12_0", "joint_13_0",
+                                             "joint_14_0", "joint_15_0"),)

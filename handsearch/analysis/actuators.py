@@ -18,6 +18,8 @@ import itertools
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from handsearch.algebra.describe import describe
 from handsearch.engine import numeric
 from handsearch.model.spec import HandSpec
@@ -49,24 +51,28 @@ def actuator_sets(hand: HandSpec, size: int, seed: int = 0, samples: int = 5) ->
     """Lock every ``size``-subset of the actuators and report what still moves.
 
     Figures are generic (the mode over sampled configurations of the closed chain); the
-    motion left is described at the reference pose.
+    motion left is described at the reference pose.  The tangent of the closure manifold is
+    taken once per configuration, and each set costs one small SVD there
+    (:func:`~handsearch.engine.numeric.held_twists`).
     """
     joints = hand.actuable
     if not 0 <= size <= len(joints):
         raise ValueError(f"--size must be between 0 and {len(joints)} (the hand's actuators), got {size}")
     model = numeric.build(hand)
-    configs = numeric.sample_configs(model, samples, seed)
-    ref = numeric.reference_config(model)
+    tangents = [numeric.tangent(model, c) for c in numeric.sample_configs(model, samples, seed)]
+    ref = numeric.tangent(model, numeric.reference_config(model))
+    rows = {a: model.lock_rows([a]) for a in joints}
     pts = hand.points()
     rigid, not_rigid = [], []
     for subset in itertools.combinations(joints, size):
-        dofs = [numeric.figures_at(model, c, locked=subset).uncontrollable_dof for c in configs]
+        L = np.vstack([rows[a] for a in subset]) if subset else np.zeros((0, model.n))
+        dofs = [len(numeric.held_twists(model, K, L)) for K in tangents]
         dof = max(set(dofs), key=lambda k: (dofs.count(k), k))
         if dof == 0:
             rigid.append(subset)
             continue
-        rf = numeric.figures_at(model, ref, locked=subset)
-        d = describe(rf.uncontrollable_twists, pts) if rf.uncontrollable_dof == dof else None
+        tw = numeric.held_twists(model, ref, L)
+        d = describe(numeric.to_palm_twists(model, tw), pts) if len(tw) == dof else None
         not_rigid.append(
             {
                 "joints": list(subset),

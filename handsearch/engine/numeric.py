@@ -53,6 +53,7 @@ __all__ = [
     "figures",
     "figures_at",
     "fk",
+    "held_twists",
     "limb_jacobian",
     "member_residual",
     "project",
@@ -61,6 +62,7 @@ __all__ = [
     "sample_configs",
     "solve_coupled",
     "solve_limb",
+    "tangent",
     "to_palm_twists",
     "to_scaled_displacement",
     "walk",
@@ -310,6 +312,22 @@ def figures_at(model: Model, cfg: Config, locked=None) -> Figures:
         uncontrollable_twists=to_palm_twists(model, unc),
         locked=names,
     )
+
+
+def tangent(model: Model, cfg: Config) -> np.ndarray:
+    """Orthonormal basis (columns) of the closure manifold's tangent ``ker A`` at ``cfg``."""
+    return linalg.kernel(closure_matrix(model, cfg)[0])
+
+
+def held_twists(model: Model, K: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Object twists (rows, scaled) left when ``rows`` of θ are held at zero, over tangent ``K``.
+
+    ``ker [A; L] = K · ker(L K)``: the same space :func:`figures_at` takes the kernel of the
+    stacked matrix for, from one small SVD per locked set (what :func:`handsearch.analysis.
+    actuators.actuator_sets` needs for thousands of sets at one configuration).
+    """
+    N = linalg.kernel(rows @ K[: model.n]) if len(rows) else np.eye(K.shape[1])
+    return linalg.row_basis((K[model.n :] @ N).T)
 
 
 def walk(
