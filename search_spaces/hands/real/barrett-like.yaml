@@ -1,11 +1,13 @@
 # A BarrettHand-like layout (BH8-280), written from its published kinematics:
-#   link lengths after the BH8-280 manual's Denavit-Hartenberg table -- spread axis to
-#   proximal joint A1 = 50 mm, proximal link A2 = 70 mm, distal link A3 = 50 mm, spread
-#   axes 2·Aw = 50 mm apart -- simplified (no D3 offset, straight proximal links);
+#   link lengths as the BH8 manual's Denavit-Hartenberg table is usually quoted (spread axis
+#   to proximal joint A1 = 50 mm, proximal link A2 = 70 mm, distal link A3 = 50 mm, Aw = 25 mm;
+#   not re-checked against the manual when this file was written), simplified: no D3
+#   offset, straight links, the F3 knuckle placed opposite F1 and F2;
 #   couplings after the manual: F1 and F2 spread "synchronously and symmetrically" on one
 #   motor, and each finger's proximal and distal joints are driven by one motor through the
-#   TorqueSwitch at motor-to-joint ratios 125:1 (proximal) and 93.75:1 (distal), i.e. the
-#   distal joint turns 4/3 as far as the proximal one (modelled before breakaway: a linkage).
+#   TorqueSwitch at motor-to-joint ratios 125:1 (proximal) and 93.75:1 (distal) (Barrett's
+#   BH8-280 kinematics page), i.e. the distal joint turns 4/3 as far as the proximal one
+#   (modelled before breakaway: a linkage).
 # Palm frame: z the palm normal; F1, F2 on the +y side, F3 (no spread) opposite them.
 name: barrett-like
 units: mm
