@@ -15,7 +15,18 @@ True
 
 from __future__ import annotations
 
-__all__ = ["ExpressionError", "HandsearchError", "NumericError", "SpecError"]
+__all__ = ["ExpressionError", "HandsearchError", "NumericError", "SpecError", "one_line"]
+
+
+def one_line(text: str) -> str:
+    """``text`` with line breaks and other control characters escaped: errors are one line.
+
+    Examples
+    --------
+    >>> one_line("got {\\n: None}")
+    'got {\\\\n: None}'
+    """
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 class HandsearchError(Exception):
@@ -43,7 +54,7 @@ class SpecError(HandsearchError, ValueError):
 
     def __str__(self) -> str:
         where = f"{self.source}: {self.key}: " if self.key else f"{self.source}: "
-        return where + self.rule
+        return one_line(where + self.rule)
 
     def __reduce__(self):  # errors must pickle: trials run in worker processes
         return (type(self), (self.source, self.key, self.rule))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from handsearch.errors import HandsearchError
+from handsearch.errors import HandsearchError, one_line
 
 __all__ = ["run_guarded"]
 
@@ -14,5 +14,5 @@ def run_guarded(fn, *args) -> int:
     try:
         return int(fn(*args) or 0)
     except HandsearchError as exc:
-        print(f"handsearch: error: {exc}", file=sys.stderr)
+        print(f"handsearch: error: {one_line(str(exc))}", file=sys.stderr)
         return 2

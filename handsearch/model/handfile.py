@@ -44,11 +44,13 @@ from handsearch.model.reader import (
     DecimalText,
     check_keys,
     parse_axis,
+    parse_contact_type,
     parse_number,
     parse_text,
     parse_vector,
     read_mapping,
     show,
+    suggest,
 )
 from handsearch.model.spec import (
     Contact,
@@ -121,7 +123,9 @@ def _joint(d: Any, source: str, key: str) -> Joint:
         jt = JointType(str(d["type"]).strip())
     except ValueError:
         raise SpecError(
-            source, f"{key}.type", f"must be one of R, P, H, C, U, S, got {show(d['type'])}"
+            source,
+            f"{key}.type",
+            f"must be one of R, P, H, C, U, S{suggest(d['type'], [t.value for t in JointType])}, got {show(d['type'])}",
         ) from None
     req, opt = JOINT_KEYS[jt]
     opt = opt | {"source_name"} | ({"limits"} if jt.dof == 1 else set())
@@ -171,12 +175,7 @@ def _limits(v: Any, source: str, key: str) -> tuple[Num, Num]:
 def _contact(d: Any, source: str, key: str) -> Contact:
     check_keys(d, {"name", "type", "point", "normal", "source_name"}, source, key, {"name", "point"})
     name = _name(d["name"], source, f"{key}.name")
-    try:
-        ct = ContactType(str(d.get("type", "point")).strip())
-    except ValueError:
-        raise SpecError(
-            source, f"{key}.type", f"must be one of point, rigid, sliding, soft, got {show(d['type'])}"
-        ) from None
+    ct = parse_contact_type(d.get("type", "point"), source, f"{key}.type")
     point = parse_vector(d["point"], source, f"{key}.point")
     normal = None
     if ct in (ContactType.SLIDING, ContactType.SOFT):
@@ -295,12 +294,13 @@ def _actuated(
         elif a in coord_names or any(a == c.name for c in couplings):
             new = [a]
         else:
-            raise SpecError(source, k, f"unknown joint '{a}' (known: {', '.join(sorted(joints_by_name))})")
+            known = sorted(joints_by_name) + sorted(coord_names - set(joints_by_name))
+            raise SpecError(source, k, f"unknown joint '{a}'{suggest(a, known)} (known: {', '.join(known) or 'none'})")
         for c in new:
             if c in coupled:
                 raise SpecError(source, k, f"joint '{c}' is driven by coupling '{coupled[c]}': list '{coupled[c]}' instead")
             if c in actuated:
-                raise SpecError(source, k, f"joint coordinate '{c}' is listed twice")
+                raise SpecError(source, k, f"joint coordinate '{c}' is listed twice, got {show(ar)}")
             actuated.append(c)
     return tuple(actuated)
 

@@ -19,6 +19,7 @@ handsearch.errors.SpecError: demo.yaml: axis: must be one of x, y, z, -x, -y, -z
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
 from decimal import Decimal, InvalidOperation
@@ -26,22 +27,40 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from handsearch.errors import SpecError
-from handsearch.model.spec import Num, Vec
+from handsearch.model.spec import ContactType, Num, Vec, as_float
 
 __all__ = [
     "AXES",
+    "MAX_MAGNITUDE",
+    "MIN_AXIS_NORM",
+    "MIN_MAGNITUDE",
     "DecimalText",
     "check_keys",
     "parse_axis",
+    "parse_contact_type",
     "parse_number",
     "parse_text",
     "parse_vector",
     "read_mapping",
+    "read_text",
     "show",
+    "suggest",
+    "unknown_key",
 ]
+
+#: largest magnitude a number in a file may have (lengths in mm: a thousand kilometres);
+#: beyond it float64 geometry loses every digit of a fingertip-sized feature, and past
+#: 1e308 it overflows
+MAX_MAGNITUDE = 1e9
+#: smallest non-zero magnitude of a number written as a decimal (1e-999999 as a Fraction
+#: would take forever to build)
+MIN_MAGNITUDE = 1e-20
+#: smallest norm of an axis vector (shorter ones cannot be normalised reliably)
+MIN_AXIS_NORM = 1e-9
 
 
 AXES = {
@@ -76,27 +95,46 @@ def read_mapping(path: str | Path) -> dict[str, Any]:
     """Parse a YAML or TOML file into a mapping, numbers kept as written."""
     p = Path(path)
     src = str(path)
+    return parse_text(read_text(p, src), src, toml=p.suffix.lower() == ".toml")
+
+
+def read_text(p: Path, src: str) -> str:
+    """The UTF-8 text of a file, or a one-line :class:`SpecError` saying why not."""
     try:
-        text = p.read_text(encoding="utf-8")
+        data = p.read_bytes()
     except FileNotFoundError:
         raise SpecError(src, "", "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(src, "", f"cannot read file: {exc}") from None
-    return parse_text(text, src, toml=p.suffix.lower() == ".toml")
+    except IsADirectoryError:
+        raise SpecError(src, "", "is a directory, not a file") from None
+    except PermissionError:
+        raise SpecError(src, "", "cannot read file: permission denied") from None
+    except OSError as exc:
+        raise SpecError(src, "", f"cannot read file: {(exc.strerror or str(exc)).lower()}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SpecError(
+            src, "", f"is not a UTF-8 text file (byte 0x{data[exc.start]:02x} at offset {exc.start})"
+        ) from None
 
 
 def parse_text(text: str, source: str, toml: bool = False) -> dict[str, Any]:
-    if toml:
-        try:
+    """Parse YAML (or TOML) text into a mapping; every failure is a one-line SpecError."""
+    kind = "TOML" if toml else "YAML"
+    try:
+        if toml:
             data = tomllib.loads(text, parse_float=Decimal)
-        except tomllib.TOMLDecodeError as exc:
-            raise SpecError(source, "", f"is not valid TOML: {exc}") from None
-    else:
-        try:
+        else:
             data = yaml.load(text, Loader=_ExactLoader)
-        except yaml.YAMLError as exc:
-            msg = " ".join(str(exc).split())
-            raise SpecError(source, "", f"is not valid YAML: {msg}") from None
+    except RecursionError:
+        raise SpecError(source, "", f"is not valid {kind}: nested too deeply") from None
+    except (tomllib.TOMLDecodeError, yaml.YAMLError, ValueError, TypeError, OverflowError) as exc:
+        # ValueError/TypeError/OverflowError: PyYAML's constructors (a timestamp such as
+        # 2001-13-01, a malformed !!binary) raise them instead of a YAMLError
+        msg = " ".join(str(exc).split())
+        raise SpecError(source, "", f"is not valid {kind}: {msg}") from None
+    if data is None:
+        raise SpecError(source, "", "must hold a mapping at top level, got nothing (the file is empty)")
     if not isinstance(data, dict):
         raise SpecError(source, "", f"must hold a mapping at top level, got {show(data)}")
     return data
@@ -120,11 +158,11 @@ def parse_number(v: Any, source: str, key: str) -> Num:
     if isinstance(v, bool):
         raise SpecError(source, key, f"must be a number, got {show(v)}")
     if isinstance(v, int):
-        return Fraction(v)
+        return _bounded(Fraction(v), v, source, key)
     if isinstance(v, float):
         if not math.isfinite(v):
             raise SpecError(source, key, f"must be a finite number, got {v}")
-        return v
+        return _bounded(v, v, source, key)
     if isinstance(v, (str, Decimal)):
         s = str(v).strip()
         try:
@@ -134,14 +172,29 @@ def parse_number(v: Any, source: str, key: str) -> Num:
         if d is not None:
             if not d.is_finite():
                 raise SpecError(source, key, f"must be a finite number, got {s}")
-            return Fraction(d)
+            if d.adjusted() > 20:  # far beyond MAX_MAGNITUDE: do not build a huge Fraction
+                raise SpecError(source, key, f"must be at most {MAX_MAGNITUDE:g} in magnitude, got {s}")
+            if d != 0 and d.adjusted() < math.log10(MIN_MAGNITUDE):
+                raise SpecError(source, key, f"must be 0 or at least {MIN_MAGNITUDE:g} in magnitude, got {s}")
+            return _bounded(Fraction(d), s, source, key)
         try:
-            return Fraction(s)
+            if len(s) > 200:
+                raise ValueError(s)
+            q = Fraction(s)
         except (ValueError, ZeroDivisionError):
             raise SpecError(
                 source, key, f"must be a number (integer, decimal or fraction 'p/q'), got {show(v)}"
             ) from None
+        return _bounded(q, s, source, key)
     raise SpecError(source, key, f"must be a number, got {show(v)}")
+
+
+def _bounded(x: Num, shown: Any, source: str, key: str) -> Num:
+    if abs(x) > MAX_MAGNITUDE:
+        text = str(shown)
+        text = text if len(text) <= 40 else text[:20] + "…" + text[-8:]
+        raise SpecError(source, key, f"must be at most {MAX_MAGNITUDE:g} in magnitude, got {text}")
+    return x
 
 
 def parse_vector(v: Any, source: str, key: str) -> Vec:
@@ -162,7 +215,43 @@ def parse_axis(v: Any, source: str, key: str) -> Vec:
     vec = parse_vector(v, source, key)
     if all(c == 0 for c in vec):
         raise SpecError(source, key, f"must be a non-zero 3-vector, got {show(v)}")
+    if float(np.linalg.norm(as_float(vec))) < MIN_AXIS_NORM:
+        raise SpecError(source, key, f"must be a non-zero 3-vector of norm at least {MIN_AXIS_NORM:g}, got {show(v)}")
     return vec
+
+
+def suggest(word: Any, choices) -> str:
+    """``" (did you mean 'X'?)"`` for the closest of ``choices`` to ``word``, else ``""``.
+
+    Examples
+    --------
+    >>> suggest("actuate", ["actuated", "fingers"])
+    " (did you mean 'actuated'?)"
+    >>> suggest("r", ["R", "P"])
+    " (did you mean 'R'?)"
+    >>> suggest("wobble", ["actuated", "fingers"])
+    ''
+    """
+    w = str(word)
+    by_fold = {str(c).casefold(): str(c) for c in choices}
+    if w.casefold() in by_fold:
+        return f" (did you mean '{by_fold[w.casefold()]}'?)"
+    close = difflib.get_close_matches(w.casefold(), list(by_fold), n=1, cutoff=0.6)
+    return f" (did you mean '{by_fold[close[0]]}'?)" if close else ""
+
+
+def unknown_key(k: Any, allowed) -> str:
+    """The rule for an unknown key: the closest allowed key, then all of them."""
+    return f"unknown key{suggest(k, allowed)} (expected one of {', '.join(sorted(allowed))})"
+
+
+def parse_contact_type(v: Any, source: str, key: str) -> ContactType:
+    """A contact type word (``point``, ``rigid``, ``sliding``, ``soft``)."""
+    try:
+        return ContactType(str(v).strip())
+    except ValueError:
+        words = [t.value for t in ContactType]
+        raise SpecError(source, key, f"must be one of {', '.join(words)}{suggest(v, words)}, got {show(v)}") from None
 
 
 def check_keys(
@@ -173,11 +262,7 @@ def check_keys(
         raise SpecError(source, key, f"must be a mapping, got {show(d)}")
     for k in d:
         if k not in allowed:
-            raise SpecError(
-                source,
-                f"{key}.{k}" if key else str(k),
-                f"unknown key (expected one of {', '.join(sorted(allowed))})",
-            )
+            raise SpecError(source, f"{key}.{k}" if key else str(k), unknown_key(k, allowed))
     for k in sorted(required):
         if k not in d:
             raise SpecError(source, f"{key}.{k}" if key else k, "is required")

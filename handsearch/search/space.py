@@ -54,10 +54,11 @@ from handsearch.errors import SpecError
 from handsearch.model.reader import (
     check_keys,
     parse_axis,
+    parse_contact_type,
     parse_number,
     parse_text,
     parse_vector,
-    read_mapping,
+    read_text,
     show,
 )
 from handsearch.model.spec import ContactType, JointType, Num, Vec
@@ -102,6 +103,9 @@ _DEFAULT_RANK = (
     "n_joints", "-dexterity",
 )
 MAX_JOINTS = 6  #: longest chain a finger may have
+MAX_FINGERS = 12  #: most fingers a layout may have
+MAX_BASES = 360  #: most base points a palm pattern may generate
+MAX_GRID = 1000  #: most values a ``{min, max, num}`` range may generate
 
 
 # ---------------------------------------------------------------------------- values
@@ -214,9 +218,11 @@ class Space:
 
 
 # ---------------------------------------------------------------------------- helpers
-def _int(v: Any, src: str, key: str, low: int = 0) -> int:
+def _int(v: Any, src: str, key: str, low: int = 0, high: int | None = None) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or v < low:
         raise SpecError(src, key, f"must be an integer >= {low}, got {show(v)}")
+    if high is not None and v > high:
+        raise SpecError(src, key, f"must be an integer <= {high}, got {show(v)}")
     return v
 
 
@@ -244,16 +250,16 @@ def _counts(v: Any, src: str) -> tuple[int, ...]:
     if isinstance(v, int):
         if v < 1:
             raise SpecError(src, "fingers", f"{rule}, got {v}")
-        return (v,)
+        return (_int(v, src, "fingers", 1, MAX_FINGERS),)
     if isinstance(v, dict):
         check_keys(v, {"min", "max"}, src, "fingers", {"min", "max"})
-        lo = _int(v["min"], src, "fingers.min", 1)
-        hi = _int(v["max"], src, "fingers.max", 1)
+        lo = _int(v["min"], src, "fingers.min", 1, MAX_FINGERS)
+        hi = _int(v["max"], src, "fingers.max", 1, MAX_FINGERS)
         if hi < lo:
             raise SpecError(src, "fingers", f"min <= max must hold, got min {lo}, max {hi}")
         return tuple(range(lo, hi + 1))
     if isinstance(v, list) and v and all(isinstance(x, int) and not isinstance(x, bool) and x >= 1 for x in v):
-        return tuple(sorted(set(v)))
+        return tuple(sorted({_int(x, src, f"fingers[{i}]", 1, MAX_FINGERS) for i, x in enumerate(v)}))
     raise SpecError(src, "fingers", f"{rule}, got {show(v)}")
 
 
@@ -263,7 +269,7 @@ def _bases(v: Any, src: str, key: str) -> tuple[Vec, ...]:
         if "pattern" in d:
             raise SpecError(src, key, "give either points or a pattern, not both")
         pts = d["points"]
-        if not isinstance(pts, list) or not pts:
+        if not isinstance(pts, list) or not pts or len(pts) > MAX_BASES:
             raise SpecError(src, f"{key}.points", f"must be a non-empty list of 3-vectors, got {show(pts)}")
         out = tuple(parse_vector(p, src, f"{key}.points[{i}]") for i, p in enumerate(pts))
     else:
@@ -277,11 +283,11 @@ def _bases(v: Any, src: str, key: str) -> tuple[Vec, ...]:
         elif pat == "circle":
             if "angles" in d:
                 a = d["angles"]
-                if not isinstance(a, list) or not a:
+                if not isinstance(a, list) or not a or len(a) > MAX_BASES:
                     raise SpecError(src, f"{key}.angles", f"must be a non-empty list of degrees, got {show(a)}")
                 angles = [parse_number(x, src, f"{key}.angles[{i}]") for i, x in enumerate(a)]
             elif "count" in d:
-                n = _int(d["count"], src, f"{key}.count", 1)
+                n = _int(d["count"], src, f"{key}.count", 1, MAX_BASES)
                 off = parse_number(d.get("offset", 0), src, f"{key}.offset")
                 angles = [off + Fraction(360, n) * i for i in range(n)]
             else:
@@ -320,7 +326,7 @@ def _lengths(v: Any, src: str, key: str) -> tuple[Num, ...]:
         check_keys(v, {"min", "max", "num"}, src, key, {"min", "max", "num"})
         lo = _positive(v["min"], src, f"{key}.min")
         hi = _positive(v["max"], src, f"{key}.max")
-        n = _int(v["num"], src, f"{key}.num", 1)
+        n = _int(v["num"], src, f"{key}.num", 1, MAX_GRID)
         if hi < lo:
             raise SpecError(src, key, f"min <= max must hold, got min {lo}, max {hi}")
         if n == 1:
@@ -384,10 +390,7 @@ def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
     cts = []
     for i, t in enumerate(ct_list):
         k = f"{key}.contact.type" + (f"[{i}]" if isinstance(ct_raw, list) else "")
-        try:
-            cts.append(ContactType(str(t).strip()))
-        except ValueError:
-            raise SpecError(src, k, f"must be one of point, rigid, sliding, soft, got {show(t)}") from None
+        cts.append(parse_contact_type(t, src, k))
     if not cts or len(set(cts)) != len(cts):
         raise SpecError(src, f"{key}.contact.type", f"must be a contact type or a list of distinct ones, got {show(ct_raw)}")
     radius = _positive(c.get("radius", 15), src, f"{key}.contact.radius", allow_zero=True)
@@ -547,8 +550,9 @@ def space_from_mapping(data: dict[str, Any], source: str, default_name: str = "s
 def load_space(path: str | Path) -> Space:
     """Load and validate a design-space file (``.yaml``, ``.yml`` or ``.toml``)."""
     p = Path(path)
-    data = read_mapping(p)
-    digest = hashlib.sha256(p.read_bytes()).hexdigest()
+    text = read_text(p, str(path))
+    data = parse_text(text, str(path), toml=p.suffix.lower() == ".toml")
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
     return space_from_mapping(data, str(path), default_name=p.stem, digest=digest)
 
 

@@ -1,0 +1,3 @@
+# expect: fingers[0].contact | is required
+fingers:
+  - {}

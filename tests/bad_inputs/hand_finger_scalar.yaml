@@ -1,0 +1,2 @@
+# expect: fingers[0] | must be a mapping
+fingers: [3]

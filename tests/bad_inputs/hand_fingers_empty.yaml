@@ -1,0 +1,2 @@
+# expect: fingers | must be a non-empty list
+fingers: []

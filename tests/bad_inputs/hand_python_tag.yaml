@@ -1,0 +1,2 @@
+# expect: <file> | is not valid YAML
+fingers: !!python/object:os.system {}

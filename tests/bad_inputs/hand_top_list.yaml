@@ -1,0 +1,3 @@
+# expect: <file> | must hold a mapping at top level
+- a
+- b

@@ -1,0 +1,2 @@
+# expect: <file> | must hold a mapping at top level
+42

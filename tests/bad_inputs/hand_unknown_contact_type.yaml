@@ -1,0 +1,12 @@
+# expect: fingers[0].contact.type | must be one of point, rigid, sliding, soft
+fingers:
+  - name: f1
+    joints:
+      - {name: A1, type: R, axis: y, point: [-30, 0, 0]}
+      - {name: B1, type: R, axis: y, point: [-30, 0, 40]}
+    contact: {name: C1, type: glue, point: [-15, 0, 60]}
+  - name: f2
+    joints:
+      - {name: A2, type: R, axis: y, point: [30, 0, 0]}
+      - {name: B2, type: R, axis: y, point: [30, 0, 40]}
+    contact: {name: C2, type: point, point: [15, 0, 60]}

@@ -1,0 +1,3 @@
+# expect: <file> | is not valid YAML
+fingers:
+	- contact: {}

@@ -1,0 +1,2 @@
+# expect: fingers | is required
+name: s
