@@ -20,14 +20,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from handsearch.algebra.describe import Description, describe
+from handsearch.algebra.expr import parse
 from handsearch.algebra.subgroups import Product
 from handsearch.analysis.reduce import reduce_hand
 from handsearch.engine import numeric
-from handsearch.engine.check import check, conditioning
+from handsearch.engine.check import CheckResult, check, conditioning
 from handsearch.engine.repose import repose
 from handsearch.model.spec import HandSpec
 
-__all__ = ["AnalysisResult", "analyze"]
+__all__ = ["AnalysisResult", "ClaimCheck", "analyze", "check_claim", "generic_pose"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,7 +94,7 @@ def _pick(fig: numeric.NumericFigures, attr: str) -> tuple[np.ndarray, bool]:
     return getattr(fig.generic, attr), False
 
 
-def _generic_pose(hand: HandSpec, fig, seed: int, target: float = 0.05, steps: int = 30) -> HandSpec:
+def generic_pose(hand: HandSpec, fig, seed: int, target: float = 0.05, steps: int = 30) -> HandSpec:
     """The hand re-posed at a well-conditioned generic configuration with the generic figures.
 
     Walks on from the sampled configurations and keeps the best-conditioned pose whose
@@ -163,7 +164,7 @@ def _reduction(hand: HandSpec, fig, seed: int, notes: list[str]):
     red_hand = hand
     if fig.reference_singular:
         # derive at a generic configuration: the hand re-posed there (names kept)
-        red_hand = _generic_pose(hand, fig, seed)
+        red_hand = generic_pose(hand, fig, seed)
         if red_hand is not hand:
             notes.append(
                 "the composition and derivation are taken at a generic configuration near the "
@@ -234,3 +235,76 @@ def analyze(
         samples_agree=fig.samples_agree,
         graph=graph,
     )
+
+
+@dataclass(frozen=True, slots=True)
+class ClaimCheck:
+    """A claim checked where ``analyze`` answers: at the reference pose, and -- when that
+    pose is singular -- at the generic configuration near it that ``analyze`` re-poses the
+    hand to for its composition (see :func:`check_claim`)."""
+
+    reference: CheckResult  #: the claim at the reference pose
+    reference_singular: bool
+    generic: CheckResult | None  #: the claim at analyze's generic configuration (singular reference only)
+    figures: dict  #: object DOF at the reference and at generic configurations
+    notes: tuple[str, ...] = ()
+
+    @property
+    def verdict(self) -> str:
+        """The verdict that matches ``analyze``: the generic one at a singular reference."""
+        return (self.generic or self.reference).verdict
+
+    def to_dict(self) -> dict:
+        out = self.reference.to_dict()
+        out["at"] = "reference"
+        out["reference_singular"] = self.reference_singular
+        out["figures"] = dict(self.figures)
+        out["generic"] = None if self.generic is None else {"at": "generic", **self.generic.to_dict()}
+        out["notes"] = list(self.notes)
+        return out
+
+
+def check_claim(hand: HandSpec, motion: str, seed: int = 0, locked=(), samples: int = 5) -> ClaimCheck:
+    """Check ``motion`` (an expression) at the reference pose and, if it is singular, where
+    :func:`analyze` (same ``seed`` and ``samples``) takes its composition.
+
+    A motion ``analyze`` printed for a hand with a singular reference names points and
+    lines of the hand re-posed at a generic configuration; pasted into a check at the
+    reference it can fail there although it holds everywhere near it.  Both answers are
+    returned, each labelled, with a note saying why they differ.
+
+    Examples
+    --------
+    >>> from handsearch.model.handfile import load_hand
+    >>> r = check_claim(load_hand("search_spaces/hands/2F-2RR.yaml"), "G(y)*R(C1,c1c2)")
+    >>> r.reference_singular, r.verdict, r.generic is None
+    (False, 'finite', True)
+    """
+    ref = check(hand, parse(motion, hand), seed=seed, locked=locked)
+    fig = numeric.figures(hand, samples=samples, seed=seed)
+    key = "uncontrollable_dof" if locked else "object_dof"
+    figures = {"reference": getattr(fig.reference, key), "generic": getattr(fig.generic, key), "of": key}
+    if not fig.reference_singular:
+        return ClaimCheck(ref, False, None, figures)
+    r, g = fig.reference, fig.generic
+    notes = [
+        (f"the reference pose is singular (object DOF {r.object_dof}, uncontrollable DOF "
+        f"{r.uncontrollable_dof} there; {g.object_dof} and {g.uncontrollable_dof} at generic "
+        "configurations near it): analyze reports the motion at a generic configuration near the "
+        "reference, so the claim is also checked there")
+    ]
+    moved = generic_pose(hand, fig, seed)
+    if moved is hand:
+        notes.append("no well-conditioned generic configuration was found near the reference; only its answer is given")
+        return ClaimCheck(ref, True, None, figures, tuple(notes))
+    gen = check(moved, parse(motion, moved), seed=seed, locked=locked)
+    notes.append(
+        "at the generic configuration every joint, contact and O moved with the fingers (names kept); "
+        "coordinates written as numbers in the expression did not move"
+    )
+    if gen.verdict != ref.verdict:
+        notes.append(
+            f"the verdicts differ ({gen.verdict} at the generic configuration, {ref.verdict} at the "
+            "reference): the claim describes the hand near its reference pose, not at the singular pose itself"
+        )
+    return ClaimCheck(ref, True, gen, figures, tuple(notes))

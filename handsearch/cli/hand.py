@@ -109,27 +109,40 @@ def cmd_actuators(args) -> int:
 
 
 # ----------------------------------------------------------------------------- check
+def _check_lines(res, indent: str) -> list[str]:
+    return [
+        f"{indent}claimed dimension   {res.claimed_dim}   (numeric DOF {res.object_dof})",
+        f"{indent}verdict             {_fmt_verdict(res.verdict)}",
+        f"{indent}claim ⊆ motion set  {res.contained}",
+        f"{indent}motion set ⊆ claim  {res.includes}",
+        f"{indent}residuals (scaled units, per sample scale):",
+        f"{indent}  scale           " + "  ".join(f"{s:9.3g}" for s in res.scales),
+        f"{indent}  claim in motion " + "  ".join(f"{r:9.2e}" for r in res.residual_claim_in_motion),
+        f"{indent}  motion in claim " + "  ".join(f"{r:9.2e}" for r in res.residual_motion_in_claim),
+    ]
+
+
 def cmd_check(args) -> int:
-    from handsearch.algebra.expr import parse
-    from handsearch.engine.check import check
+    from handsearch.analysis.analyze import check_claim
 
     hand = _hand(args)
-    product = parse(args.motion, hand)
     locked = hand.actuated if args.locked else ()
-    res = check(hand, product, seed=args.seed, locked=locked)
+    cc = check_claim(hand, args.motion, seed=args.seed, locked=locked)
     if args.json:
-        print(json.dumps(res.to_dict(), indent=2, ensure_ascii=False))
+        print(json.dumps(cc.to_dict(), indent=2, ensure_ascii=False))
         return 0
+    res = cc.reference
     what = "uncontrollable motion (actuated joints locked)" if args.locked else "object motion"
     print(f"{hand.name}: is the {what} near the reference equal to {res.motion}?")
-    print(f"  claimed dimension   {res.claimed_dim}   (numeric DOF {res.object_dof})")
-    print(f"  verdict             {_fmt_verdict(res.verdict)}")
-    print(f"  claim ⊆ motion set  {res.contained}")
-    print(f"  motion set ⊆ claim  {res.includes}")
-    print("  residuals (scaled units, per sample scale):")
-    print("    scale           " + "  ".join(f"{s:9.3g}" for s in res.scales))
-    print("    claim in motion " + "  ".join(f"{r:9.2e}" for r in res.residual_claim_in_motion))
-    print("    motion in claim " + "  ".join(f"{r:9.2e}" for r in res.residual_motion_in_claim))
+    if cc.generic is None:
+        print("\n".join(_check_lines(res, "  ")))
+    else:
+        print(f"  at the generic configuration analyze uses (reference pose singular): {cc.generic.verdict}")
+        print("\n".join(_check_lines(cc.generic, "    ")))
+        print(f"  at the singular reference pose itself: {res.verdict}")
+        print("\n".join(_check_lines(res, "    ")))
+    for n in cc.notes:
+        print(f"  note: {n}")
     return 0
 
 

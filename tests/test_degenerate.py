@@ -1,0 +1,68 @@
+"""Degenerate geometry and singular reference poses: reported, never silently the singular figure."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from handsearch.cli import main
+
+STRAIGHT_2F = """
+name: 2F-2RR-straight
+fingers:
+  - name: f1
+    joints:
+      - {name: A1, type: R, axis: y, point: [-30, 0, 0]}
+      - {name: B1, type: R, axis: y, point: [-30, 0, 40]}
+    contact: {name: C1, point: [-30, 0, 60]}
+  - name: f2
+    joints:
+      - {name: A2, type: R, axis: y, point: [30, 0, 0]}
+      - {name: B2, type: R, axis: y, point: [30, 0, 40]}
+    contact: {name: C2, point: [30, 0, 60]}
+"""
+
+
+def _json(argv, capsys) -> dict:
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.fixture
+def straight(tmp_path):
+    p = tmp_path / "straight.yaml"
+    p.write_text(STRAIGHT_2F)
+    return str(p)
+
+
+def test_check_agrees_with_analyze_at_a_singular_reference(straight, capsys):
+    """analyze's motion pasted into check gets analyze's verdict, labelled, with both figures."""
+    a = _json(["analyze", straight, "--json"], capsys)
+    assert a["reference_singular"] and a["object_dof"] == 4 and a["reference"]["object_dof"] == 2
+    assert a["motion_verdict"] == "finite"
+    c = _json(["check", straight, "--motion", a["motion"], "--json"], capsys)
+    assert c["reference_singular"] is True
+    assert c["at"] == "reference" and c["generic"]["at"] == "generic"
+    assert c["generic"]["verdict"] == a["motion_verdict"]
+    assert c["generic"]["object_dof"] == a["object_dof"]
+    assert c["object_dof"] == a["reference"]["object_dof"]  # the reference figure, labelled
+    assert c["verdict"] == "no"  # at the singular pose itself the 4-DOF claim fails
+    assert c["figures"] == {"reference": 2, "generic": 4, "of": "object_dof"}
+    assert any("singular" in n for n in c["notes"]) and any("differ" in n for n in c["notes"])
+    # the text output says both, each labelled
+    assert main(["check", straight, "--motion", a["motion"]]) == 0
+    out = capsys.readouterr().out
+    assert "at the generic configuration analyze uses (reference pose singular): finite" in out
+    assert "at the singular reference pose itself: no" in out
+
+
+def test_check_locked_agrees_with_analyze(straight, capsys):
+    a = _json(["analyze", straight, "--json"], capsys)
+    c = _json(["check", straight, "--motion", a["uncontrollable_motion"], "--locked", "--json"], capsys)
+    assert c["generic"]["verdict"] == a["uncontrollable_verdict"] == "finite"
+
+
+def test_check_at_a_regular_reference_is_unchanged(capsys):
+    c = _json(["check", "search_spaces/hands/2F-2RR.yaml", "--motion", "G(y)*R(C1,c1c2)", "--json"], capsys)
+    assert c["reference_singular"] is False and c["generic"] is None and c["verdict"] == "finite"
