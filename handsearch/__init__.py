@@ -27,8 +27,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # pragma: no cover - types only
     from handsearch.algebra.subgroups import Product
     from handsearch.analysis.actuators import ActuatorReport
-    from handsearch.analysis.analyze import AnalysisResult
-    from handsearch.engine.check import CheckResult
+    from handsearch.analysis.analyze import AnalysisResult, ClaimCheck
     from handsearch.model.spec import HandSpec
     from handsearch.search.pipeline import RunSummary
     from handsearch.search.space import Space
@@ -98,20 +97,21 @@ def parse_motion(text: str, hand: HandSpec | str | Path) -> Product:
 
 def check(
     hand: HandSpec | str | Path, motion: str | Product, locked: bool = False, seed: int = 0
-) -> CheckResult:
+) -> ClaimCheck:
     """What ``handsearch check --motion`` reports: is the object's motion set that product?
 
-    ``locked`` tests a claim about the uncontrollable motion (actuated joints locked).
+    ``locked`` tests a claim about the uncontrollable motion (actuated joints locked).  The
+    fields (``verdict``, ``object_dof`` …) are the reference pose's; at a singular
+    reference ``generic`` holds the answer where ``analyze`` takes its composition.
 
     >>> r = check("search_spaces/hands/3F-3RR.yaml", "{T(z)}·{R(C3, y)}·{R(C1, c1c2)}")
     >>> r.verdict, r.claimed_dim, r.object_dof
     ('first-order', 3, 3)
     """
-    from handsearch.engine.check import check as _check
+    from handsearch.analysis.analyze import check_claim
 
     h = _hand(hand)
-    product = parse_motion(motion, h) if isinstance(motion, str) else motion
-    return _check(h, product, seed=seed, locked=h.actuated if locked else ())
+    return check_claim(h, motion, seed=seed, locked=h.actuated if locked else ())
 
 
 def load_space(path: str | Path) -> Space:

@@ -66,3 +66,21 @@ def test_check_locked_agrees_with_analyze(straight, capsys):
 def test_check_at_a_regular_reference_is_unchanged(capsys):
     c = _json(["check", "search_spaces/hands/2F-2RR.yaml", "--motion", "G(y)*R(C1,c1c2)", "--json"], capsys)
     assert c["reference_singular"] is False and c["generic"] is None and c["verdict"] == "finite"
+
+
+def test_actuators_reports_reference_singularities(capsys):
+    """3F-3RR: all 20 3-subsets rigid generically; 10 lose control at the reference (first
+    order), 4 of them finitely -- locking two joints of f1 and one of f2 (or the reverse)
+    leaves the rotation about c1c2 with the thumb following."""
+    d = _json(["actuators", "search_spaces/hands/3F-3RR.yaml", "--size", "3", "--json"], capsys)
+    assert len(d["rigid"]) == 20 and d["not_rigid"] == []
+    ref = d["reference_not_rigid"]
+    assert len(ref) == 10
+    for e in ref:  # shaped like not_rigid, plus finite/verdict
+        assert {"joints", "uncontrollable_dof", "motion", "description", "finite", "verdict"} <= set(e)
+        assert e["uncontrollable_dof"] == 1 and e["motion"] == "{R(C1, c1c2)}"
+    finite = sorted(tuple(e["joints"]) for e in ref if e["finite"])
+    assert finite == [("A1", "A2", "B2"), ("A1", "B1", "A2"), ("A1", "B1", "B2"), ("B1", "A2", "B2")]
+    assert all(e["verdict"] == "first-order" for e in ref if not e["finite"])
+    assert main(["actuators", "search_spaces/hands/3F-3RR.yaml", "--size", "3"]) == 0
+    assert "not rigid at the reference pose (10):" in capsys.readouterr().out

@@ -10,6 +10,18 @@ Examples
 >>> rep = actuator_sets(load_hand("search_spaces/hands/2F-2RR.yaml"), 3)
 >>> rep.total, len(rep.rigid)
 (4, 0)
+
+At a singular reference the picture can differ: every 3-subset of the 3F-3RR hand is rigid
+generically, but half of them lose control at its reference pose (first order), and four
+of those move finitely there:
+
+>>> rep = actuator_sets(load_hand("search_spaces/hands/3F-3RR.yaml"), 3)
+>>> len(rep.rigid), len(rep.reference_not_rigid)
+(20, 10)
+>>> [(d["joints"], d["motion"], d["verdict"]) for d in rep.reference_not_rigid][0]
+(['A1', 'B1', 'A2'], '{R(C1, c1c2)}', 'finite')
+>>> sum(d["finite"] for d in rep.reference_not_rigid)
+4
 """
 
 from __future__ import annotations
@@ -21,7 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from handsearch.algebra.describe import describe
+from handsearch.algebra.subgroups import Product
 from handsearch.engine import numeric
+from handsearch.engine.check import contained_in_motion
 from handsearch.model.spec import HandSpec
 
 __all__ = ["ActuatorReport", "actuator_sets"]
@@ -36,6 +50,9 @@ class ActuatorReport:
     total: int
     rigid: tuple[tuple[str, ...], ...]
     not_rigid: tuple[dict, ...]
+    #: subsets that leave motion at the reference pose (first order), each with ``finite``
+    #: (does that motion extend to finite displacements?) and its ``verdict``
+    reference_not_rigid: tuple[dict, ...] = ()
 
     def to_dict(self) -> dict:
         return {
@@ -44,7 +61,31 @@ class ActuatorReport:
             "total": self.total,
             "rigid": [list(r) for r in self.rigid],
             "not_rigid": [dict(d) for d in self.not_rigid],
+            "reference_not_rigid": [dict(d) for d in self.reference_not_rigid],
         }
+
+
+def _at_reference(hand: HandSpec, subset: tuple[str, ...], twists: np.ndarray, pts, seed: int) -> dict:
+    """What the locked hand can still do at the reference pose: first order, and finite?
+
+    The motion is finite when its subgroup is contained in the locked hand's finite motion
+    set (:func:`~handsearch.engine.check.contained_in_motion`), or, with no subgroup, when
+    every tangent direction at the reference extends (:func:`~handsearch.engine.numeric.regular`).
+    """
+    d = describe(twists, pts)
+    if d.subgroup is not None:
+        verdict = contained_in_motion(hand, Product((d.subgroup,)), seed=seed, locked=subset)
+    else:
+        lm = numeric.build(hand, locked=subset)
+        verdict = "finite" if numeric.regular(lm, numeric.reference_config(lm)) else "first-order"
+    return {
+        "joints": list(subset),
+        "uncontrollable_dof": len(twists),
+        "motion": d.notation,
+        "description": d.prose,
+        "finite": verdict == "finite",
+        "verdict": verdict,
+    }
 
 
 def actuator_sets(hand: HandSpec, size: int, seed: int = 0, samples: int = 5) -> ActuatorReport:
@@ -53,7 +94,9 @@ def actuator_sets(hand: HandSpec, size: int, seed: int = 0, samples: int = 5) ->
     Figures are generic (the mode over sampled configurations of the closed chain); the
     motion left is described at the reference pose.  The tangent of the closure manifold is
     taken once per configuration, and each set costs one small SVD there
-    (:func:`~handsearch.engine.numeric.held_twists`).
+    (:func:`~handsearch.engine.numeric.held_twists`).  ``reference_not_rigid`` lists the
+    subsets that leave motion *at the reference pose* (an actuation singularity there when
+    the subset is rigid generically), each with whether that motion is finite.
     """
     joints = hand.actuable
     if not 0 <= size <= len(joints):
@@ -63,15 +106,17 @@ def actuator_sets(hand: HandSpec, size: int, seed: int = 0, samples: int = 5) ->
     ref = numeric.tangent(model, numeric.reference_config(model))
     rows = {a: model.lock_rows([a]) for a in joints}
     pts = hand.points()
-    rigid, not_rigid = [], []
+    rigid, not_rigid, at_ref = [], [], []
     for subset in itertools.combinations(joints, size):
         L = np.vstack([rows[a] for a in subset]) if subset else np.zeros((0, model.n))
         dofs = [len(numeric.held_twists(model, K, L)) for K in tangents]
         dof = max(set(dofs), key=lambda k: (dofs.count(k), k))
+        tw = numeric.held_twists(model, ref, L)
+        if len(tw):
+            at_ref.append(_at_reference(hand, subset, numeric.to_palm_twists(model, tw), pts, seed))
         if dof == 0:
             rigid.append(subset)
             continue
-        tw = numeric.held_twists(model, ref, L)
         d = describe(numeric.to_palm_twists(model, tw), pts) if len(tw) == dof else None
         not_rigid.append(
             {
@@ -81,4 +126,6 @@ def actuator_sets(hand: HandSpec, size: int, seed: int = 0, samples: int = 5) ->
                 "description": d.prose if d else "",
             }
         )
-    return ActuatorReport(hand.name, size, math.comb(len(joints), size), tuple(rigid), tuple(not_rigid))
+    return ActuatorReport(
+        hand.name, size, math.comb(len(joints), size), tuple(rigid), tuple(not_rigid), tuple(at_ref)
+    )

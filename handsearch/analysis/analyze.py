@@ -250,9 +250,15 @@ class ClaimCheck:
     notes: tuple[str, ...] = ()
 
     @property
-    def verdict(self) -> str:
-        """The verdict that matches ``analyze``: the generic one at a singular reference."""
+    def analyze_verdict(self) -> str:
+        """The verdict where ``analyze`` answers: the generic one at a singular reference."""
         return (self.generic or self.reference).verdict
+
+    def __getattr__(self, name: str):
+        # the reference answer's fields (verdict, contained, object_dof ...), as in to_dict
+        if name in CheckResult.__slots__:
+            return getattr(self.reference, name)
+        raise AttributeError(name)
 
     def to_dict(self) -> dict:
         out = self.reference.to_dict()
@@ -264,7 +270,9 @@ class ClaimCheck:
         return out
 
 
-def check_claim(hand: HandSpec, motion: str, seed: int = 0, locked=(), samples: int = 5) -> ClaimCheck:
+def check_claim(
+    hand: HandSpec, motion: str | Product, seed: int = 0, locked=(), samples: int = 5
+) -> ClaimCheck:
     """Check ``motion`` (an expression) at the reference pose and, if it is singular, where
     :func:`analyze` (same ``seed`` and ``samples``) takes its composition.
 
@@ -277,10 +285,11 @@ def check_claim(hand: HandSpec, motion: str, seed: int = 0, locked=(), samples: 
     --------
     >>> from handsearch.model.handfile import load_hand
     >>> r = check_claim(load_hand("search_spaces/hands/2F-2RR.yaml"), "G(y)*R(C1,c1c2)")
-    >>> r.reference_singular, r.verdict, r.generic is None
-    (False, 'finite', True)
+    >>> r.reference_singular, r.verdict, r.analyze_verdict, r.generic is None
+    (False, 'finite', 'finite', True)
     """
-    ref = check(hand, parse(motion, hand), seed=seed, locked=locked)
+    product = parse(motion, hand) if isinstance(motion, str) else motion
+    ref = check(hand, product, seed=seed, locked=locked)
     fig = numeric.figures(hand, samples=samples, seed=seed)
     key = "uncontrollable_dof" if locked else "object_dof"
     figures = {"reference": getattr(fig.reference, key), "generic": getattr(fig.generic, key), "of": key}
@@ -297,7 +306,8 @@ def check_claim(hand: HandSpec, motion: str, seed: int = 0, locked=(), samples: 
     if moved is hand:
         notes.append("no well-conditioned generic configuration was found near the reference; only its answer is given")
         return ClaimCheck(ref, True, None, figures, tuple(notes))
-    gen = check(moved, parse(motion, moved), seed=seed, locked=locked)
+    # names resolve against the moved hand (a Product is re-read from its own notation)
+    gen = check(moved, parse(motion if isinstance(motion, str) else str(motion), moved), seed=seed, locked=locked)
     notes.append(
         "at the generic configuration every joint, contact and O moved with the fingers (names kept); "
         "coordinates written as numbers in the expression did not move"

@@ -105,6 +105,10 @@ def cmd_actuators(args) -> int:
     for d in rep.not_rigid:
         extra = f": {d['description']}" if d["description"] and d["description"] != d["motion"] else ""
         print(f"    {', '.join(d['joints'])}  ->  {d['uncontrollable_dof']} DOF left, {d['motion']}{extra}")
+    print(f"  not rigid at the reference pose ({len(rep.reference_not_rigid)}):")
+    for d in rep.reference_not_rigid:
+        how = "finite motion" if d["finite"] else "first order only: it does not extend to finite motion"
+        print(f"    {', '.join(d['joints'])}  ->  {d['uncontrollable_dof']} DOF left, {d['motion']} ({how})")
     return 0
 
 
