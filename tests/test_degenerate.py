@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -84,3 +85,18 @@ def test_actuators_reports_reference_singularities(capsys):
     assert all(e["verdict"] == "first-order" for e in ref if not e["finite"])
     assert main(["actuators", "search_spaces/hands/3F-3RR.yaml", "--size", "3"]) == 0
     assert "not rigid at the reference pose (10):" in capsys.readouterr().out
+
+
+def test_a_weld_needs_no_point():
+    """A rigid contact's point defaults to the last joint's point (the palm origin for an
+    empty finger): sarrus written without its weld points is the same hand."""
+    from handsearch.model.handfile import load_hand, loads
+
+    text = Path("search_spaces/mechanisms/sarrus.yaml").read_text(encoding="utf-8")
+    bare = text.replace(", point: [0, -40, 60]}\n  - name: L2", "}\n  - name: L2").replace(
+        "type: rigid, point: [40, 0, 60]}", "type: rigid}"
+    )
+    assert bare.count("type: rigid}") == 2
+    assert loads(bare, "sarrus.yaml") == load_hand("search_spaces/mechanisms/sarrus.yaml")
+    palm = loads("fingers: [{name: f1, contact: {name: C1, type: rigid}}]", "weld.yaml")
+    assert palm.fingers[0].contact.point == (0, 0, 0)

@@ -172,11 +172,32 @@ def _limits(v: Any, source: str, key: str) -> tuple[Num, Num]:
     return lo, hi
 
 
-def _contact(d: Any, source: str, key: str) -> Contact:
-    check_keys(d, {"name", "type", "point", "normal", "source_name"}, source, key, {"name", "point"})
+def weld_point(joints: tuple[Joint, ...] | list[Joint]) -> Vec:
+    """Where a ``rigid`` contact without a ``point`` sits: the point of the last joint that
+    has one (a weld has no contact point; this one is only named, drawn and used for the
+    length scale), else the palm origin (an empty finger welds the object to the palm).
+
+    Examples
+    --------
+    >>> weld_point([]) == (0, 0, 0)
+    True
+    """
+    for j in reversed(joints):
+        if j.point is not None:
+            return j.point
+    return (Fraction(0), Fraction(0), Fraction(0))
+
+
+def _contact(d: Any, source: str, key: str, joints=()) -> Contact:
+    check_keys(d, {"name", "type", "point", "normal", "source_name"}, source, key, {"name"})
     name = _name(d["name"], source, f"{key}.name")
     ct = parse_contact_type(d.get("type", "point"), source, f"{key}.type")
-    point = parse_vector(d["point"], source, f"{key}.point")
+    if "point" in d:
+        point = parse_vector(d["point"], source, f"{key}.point")
+    elif ct is ContactType.RIGID:
+        point = weld_point(joints)
+    else:
+        raise SpecError(source, f"{key}.point", f"is required for a {ct.value} contact (only a rigid one may omit it)")
     normal = None
     if ct in (ContactType.SLIDING, ContactType.SOFT):
         if "normal" not in d:
@@ -265,7 +286,7 @@ def _fingers(raw: Any, source: str) -> tuple[Finger, ...]:
             if j.type is not JointType.P and j.point is None:
                 raise SpecError(source, f"{key}.joints[{k}].point", "is required")
             joints.append(j)
-        c = _contact(fd["contact"], source, f"{key}.contact")
+        c = _contact(fd["contact"], source, f"{key}.contact", joints)
         claim(c.name, f"{key}.contact.name")
         fingers.append(Finger(name=fname, joints=tuple(joints), contact=c))
     return tuple(fingers)
