@@ -100,3 +100,116 @@ def test_a_weld_needs_no_point():
     assert loads(bare, "sarrus.yaml") == load_hand("search_spaces/mechanisms/sarrus.yaml")
     palm = loads("fingers: [{name: f1, contact: {name: C1, type: rigid}}]", "weld.yaml")
     assert palm.fingers[0].contact.point == (0, 0, 0)
+
+
+# ------------------------------------------------------------------ degenerate layouts
+def _variant(old: str, new: str) -> str:
+    assert old in STRAIGHT_2F, old
+    return STRAIGHT_2F.replace(old, new)
+
+
+THIRD = "  - name: f3\n    joints: [{name: A3, type: R, axis: x, point: [0, 30, 0]}]\n    contact: {name: C3, point: [0, 0, 60]}\n"
+DEGENERATE = {
+    "coincident contacts": (
+        _variant("point: [-30, 0, 60]", "point: [0, 0, 60]").replace("point: [30, 0, 60]", "point: [0, 0, 60]"),
+        "contacts C1 and C2 coincide",
+    ),
+    "collinear contacts": (STRAIGHT_2F + THIRD, "contacts C1, C2 and C3 are collinear"),
+    "coincident axes": (
+        _variant("{name: B1, type: R, axis: y, point: [-30, 0, 40]}", "{name: B1, type: R, axis: y, point: [-30, 5, 0]}"),
+        "joints A1 and B1 are dependent at the reference pose (they share one axis line)",
+    ),
+    "parallel translations": (
+        _variant("{name: B1, type: R, axis: y, point: [-30, 0, 40]}", "{name: B1, type: P, axis: [0, 0, 2]}").replace(
+            "{name: A1, type: R, axis: y, point: [-30, 0, 0]}", "{name: A1, type: P, axis: z}"
+        ),
+        "joints A1 and B1 are dependent at the reference pose (their translations are parallel)",
+    ),
+    "four parallel axes": (
+        _variant(
+            "      - {name: B1, type: R, axis: y, point: [-30, 0, 40]}\n",
+            "      - {name: B1, type: R, axis: y, point: [-30, 0, 40]}\n"
+            "      - {name: E1, type: R, axis: y, point: [-20, 0, 45]}\n"
+            "      - {name: F1, type: R, axis: y, point: [-25, 0, 50]}\n",
+        ),
+        "finger f1: its 4 joint coordinates span only 3 twists",
+    ),
+    "contact on a joint axis": (
+        _variant("{name: C1, point: [-30, 0, 60]}", "{name: C1, point: [-30, 10, 40]}"),
+        "contact C1 lies on the axis of joint B1",
+    ),
+    "rank within a hair": (
+        _variant("point: [-30, 0, 60]", "point: [-29.99996, 0, 60]"),
+        "rank decision within a hair of the tolerance at the reference pose",
+    ),
+    "singular reference": (STRAIGHT_2F, "the reference pose is singular"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(DEGENERATE))
+def test_degenerate_geometry_is_noted(case):
+    from handsearch.analysis.analyze import analyze
+    from handsearch.model.handfile import loads
+
+    text, fragment = DEGENERATE[case]
+    res = analyze(loads(text, f"{case}.yaml"), samples=3, symbolic=False)
+    assert any(fragment in n for n in res.notes), res.notes
+
+
+@pytest.mark.parametrize("path", ["search_spaces/hands/2F-2RR.yaml", "search_spaces/hands/3F-3RR.yaml"])
+def test_regular_hands_have_no_degeneracy_notes(path):
+    from handsearch.analysis.degenerate import geometry_notes, rank_notes
+    from handsearch.engine import numeric
+    from handsearch.model.handfile import load_hand
+
+    hand = load_hand(path)
+    model = numeric.build(hand)
+    assert geometry_notes(hand) == []
+    assert rank_notes(model, numeric.sample_configs(model, 2, 0), model.actuated) == []
+
+
+# ------------------------------------------------------- stability under tiny perturbations
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+
+def _perturbed(hand, eps: list[float]):
+    """Every point of the hand moved by ``eps`` (scaled by the length scale)."""
+    import dataclasses
+
+    L = hand.length_scale()
+    it = iter(eps * 100)
+
+    def move(p):
+        return tuple(float(c) + next(it) * L for c in p)
+
+    fingers = tuple(
+        dataclasses.replace(
+            f,
+            joints=tuple(dataclasses.replace(j, point=move(j.point)) if j.point is not None else j for j in f.joints),
+            contact=dataclasses.replace(f.contact, point=move(f.contact.point)),
+        )
+        for f in hand.fingers
+    )
+    return dataclasses.replace(hand, fingers=fingers)
+
+
+@settings(max_examples=6, deadline=None, derandomize=True)
+@given(
+    st.sampled_from(["search_spaces/hands/3F-3RR.yaml", "straight"]),
+    st.lists(st.floats(min_value=-1e-12, max_value=1e-12), min_size=3, max_size=3),
+)
+def test_figures_stable_far_below_the_tolerance(which, eps):
+    """Moving every point by at most 1e-12·L (far below GEOM_TOL and RANK_TOL) changes no
+    figure and no note: the straight hand stays singular at the reference."""
+    from handsearch.analysis.degenerate import geometry_notes
+    from handsearch.engine import numeric
+    from handsearch.model.handfile import load_hand, loads
+
+    hand = loads(STRAIGHT_2F, "straight.yaml") if which == "straight" else load_hand(which)
+    moved = _perturbed(hand, eps)
+    a, b = numeric.figures(hand, samples=2), numeric.figures(moved, samples=2)
+    assert (a.generic.key(), a.reference.key(), a.reference_singular) == (
+        b.generic.key(), b.reference.key(), b.reference_singular,
+    )
+    assert geometry_notes(hand) == geometry_notes(moved)

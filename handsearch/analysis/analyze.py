@@ -22,6 +22,7 @@ import numpy as np
 from handsearch.algebra.describe import Description, describe
 from handsearch.algebra.expr import parse
 from handsearch.algebra.subgroups import Product
+from handsearch.analysis.degenerate import geometry_notes, rank_notes
 from handsearch.analysis.reduce import reduce_hand
 from handsearch.engine import numeric
 from handsearch.engine.check import CheckResult, check, conditioning
@@ -142,6 +143,9 @@ def _figure_notes(hand: HandSpec, fig: numeric.NumericFigures) -> list[str]:
         )
     if not fig.samples_agree:
         notes.append("sampled configurations disagree; the figures given are the most frequent ones")
+    notes.extend(geometry_notes(hand))
+    model = numeric.build(hand)
+    notes.extend(rank_notes(model, fig.configs, model.actuated))
     cgk = hand.cgk_mobility()
     if cgk != fig.config_dof:
         notes.append(
