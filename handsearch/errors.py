@@ -15,7 +15,15 @@ True
 
 from __future__ import annotations
 
-__all__ = ["ExpressionError", "HandsearchError", "NumericError", "SpecError", "one_line"]
+__all__ = [
+    "ExpressionError",
+    "HandsearchError",
+    "LayoutTimeout",
+    "NumericError",
+    "OutputError",
+    "SpecError",
+    "one_line",
+]
 
 
 def one_line(text: str) -> str:
@@ -66,3 +74,15 @@ class ExpressionError(HandsearchError, ValueError):
 
 class NumericError(HandsearchError, RuntimeError):
     """The numeric engine could not reach the closure manifold (Newton did not converge)."""
+
+
+class OutputError(HandsearchError, OSError):
+    """A result or checkpoint file cannot be written (unwritable folder, full disk ...).
+
+    Files already written stay as they were: every write goes to a temporary name first
+    and is renamed into place only when complete (:mod:`handsearch.core.files`).
+    """
+
+
+class LayoutTimeout(HandsearchError, TimeoutError):
+    """One layout's analysis ran past its time limit (``enumerate --layout-timeout``)."""

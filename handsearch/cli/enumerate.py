@@ -33,6 +33,9 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=None, help="seed of the generic-configuration steps (default: the space's)")
     p.add_argument("--limit", type=int, default=None, help="screen only the first N candidate layouts (or N samples)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--layout-timeout", type=float, default=pipeline.LAYOUT_TIMEOUT, metavar="S",
+                   help="time limit of one layout's judge or full analysis, seconds (0: none; default 600); "
+                   "a layout past it, or whose analysis fails, is recorded as failed and the run goes on")
     p.add_argument("--chunk-size", type=int, default=pipeline.CHUNK, help=argparse.SUPPRESS)
 
 
@@ -40,12 +43,16 @@ def run(args) -> int:
     """Run ``enumerate`` from parsed arguments; prints a summary, returns the exit code."""
     if args.jobs < 1:
         raise HandsearchError(f"--jobs must be >= 1, got {args.jobs}")
+    if not args.layout_timeout >= 0:
+        raise HandsearchError(f"--layout-timeout must be >= 0 seconds, got {args.layout_timeout}")
     res = pipeline.enumerate_space(args.space, args.out, args.jobs, args.top, args.seed, args.limit,
-                          progress=not args.no_progress, chunk_size=args.chunk_size)
+                          progress=not args.no_progress, chunk_size=args.chunk_size,
+                          layout_timeout=args.layout_timeout or None)
     c, t = res.counts, res.timings
     print(f"{args.space}: {c['raw']} raw option combinations, {c['candidates']} candidates, "
           f"{c['screened']} unique layouts screened in {t['screen_s']:.1f} s, {c['feasible']} feasible, "
-          f"top {c['full']} analysed in full ({t['full_s']:.1f} s)")
+          f"top {c['full']} analysed in full ({t['full_s']:.1f} s)"
+          + (f", {c['failed']} layout(s) failed (see manifest.json)" if c.get("failed") else ""))
     cols = ["rank", "key", "object_dof", "controllable_dof", "uncontrollable_dof", "n_actuators", "primitives_met", "motion"]
     if len(res.table):
         print(res.table[cols].head(5).to_string(index=False))

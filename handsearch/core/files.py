@@ -14,27 +14,61 @@ Examples
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["atomic_parquet", "atomic_write"]
+from handsearch.errors import OutputError
+
+__all__ = ["atomic_parquet", "atomic_savefig", "atomic_write", "ensure_dir"]
+
+
+def _reason(exc: OSError) -> str:
+    return (exc.strerror or str(exc)).lower()
+
+
+def ensure_dir(path: Path) -> Path:
+    """``path`` as a folder (created with its parents); an :class:`OutputError` if it cannot be."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot create the folder: {_reason(exc)}") from None
+    return path
+
+
+def _atomic(path: Path, write: Callable[[Path], object]) -> None:
+    """``write(tmp)`` then rename ``tmp`` to ``path``; on any OS error the temporary file is
+    removed, ``path`` keeps its old content, and an :class:`OutputError` says why."""
+    path = Path(path)
+    ensure_dir(path.parent)
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except OSError as exc:
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
+        raise OutputError(
+            f"{path}: cannot write: {_reason(exc)} (files already written are intact; run again to resume)"
+        ) from None
 
 
 def atomic_write(path: Path, data: str | bytes) -> None:
     """Write a file via a temporary name and ``os.replace`` (no half-written files)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
     if isinstance(data, str):
-        tmp.write_text(data, encoding="utf-8")
+        _atomic(path, lambda tmp: tmp.write_text(data, encoding="utf-8"))
     else:
-        tmp.write_bytes(data)
-    os.replace(tmp, path)
+        _atomic(path, lambda tmp: tmp.write_bytes(data))
 
 
 def atomic_parquet(df, path: Path) -> None:
     """Write a pandas DataFrame to ``path`` as Parquet, atomically (as :func:`atomic_write`)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    df.to_parquet(tmp, index=False)
-    os.replace(tmp, path)
+    _atomic(path, lambda tmp: df.to_parquet(tmp, index=False))
+
+
+def atomic_savefig(fig, path: Path, **kwargs) -> None:
+    """Save a matplotlib figure atomically (the format from ``path``'s suffix)."""
+    fmt = Path(path).suffix.lstrip(".") or "png"
+    _atomic(path, lambda tmp: fig.savefig(tmp, format=fmt, **kwargs))

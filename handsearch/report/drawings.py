@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from handsearch.core.files import atomic_savefig
 from handsearch.model.spec import HandSpec, JointType, as_float
 
 __all__ = ["draw_hand"]
@@ -73,6 +74,7 @@ def draw_hand(hand: HandSpec, path: Path, title: str = "") -> None:
     ax2.set_title("top view", fontsize=9)
     fig.suptitle(title or hand.name, fontsize=9)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
+    try:
+        atomic_savefig(fig, path)
+    finally:
+        plt.close(fig)

@@ -81,6 +81,10 @@ def draw_graph(res, path: str) -> str:
     axes[0].set_xlim(-0.15, 1.15)
     axes[0].set_ylim(-rows / 2 - 0.4, rows / 2)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        from handsearch.core.files import atomic_savefig
+
+        atomic_savefig(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     return path

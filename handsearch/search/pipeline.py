@@ -29,6 +29,7 @@ import json
 import logging
 import platform
 import shutil
+import signal
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -37,7 +38,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from handsearch.core.files import atomic_parquet, atomic_write
+from handsearch.core.files import atomic_parquet, atomic_write, ensure_dir
+from handsearch.errors import LayoutTimeout
 from handsearch.report import drawings, html, tables
 from handsearch.search import generate, score
 from handsearch.search.screen import screen
@@ -48,6 +50,7 @@ __all__ = ["CHUNK", "RunSummary", "enumerate_space"]
 log = logging.getLogger(__name__)
 CHUNK = 2048  #: default chunk size (candidate layouts per screened batch)
 MAX_FULL_FACTOR = 25  #: at most MAX_FULL_FACTOR·top layouts (and at least 100) are judged
+LAYOUT_TIMEOUT = 600.0  #: default time limit (s) of one layout's judge or full analysis
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,11 +67,33 @@ class RunSummary:
 
 # ------------------------------------------------------------------------- workers
 _CAT: generate.Catalog | None = None
+_TIMEOUT: float | None = LAYOUT_TIMEOUT
 
 
-def _init(space: Space) -> None:
-    global _CAT
+def _init(space: Space, timeout: float | None = LAYOUT_TIMEOUT) -> None:
+    global _CAT, _TIMEOUT
     _CAT = generate.catalog(space)
+    _TIMEOUT = timeout
+
+
+def _on_alarm(signum, frame):
+    raise LayoutTimeout(f"ran past the per-layout time limit of {_TIMEOUT:g} s")
+
+
+def _limited(fn, *args):
+    """``fn(*args)`` under the per-layout time limit (SIGALRM; none off the main thread)."""
+    if not _TIMEOUT or not hasattr(signal, "setitimer"):
+        return fn(*args)
+    try:
+        old = signal.signal(signal.SIGALRM, _on_alarm)
+    except ValueError:  # not the main thread: no alarm there
+        return fn(*args)
+    signal.setitimer(signal.ITIMER_REAL, _TIMEOUT)
+    try:
+        return fn(*args)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
 
 
 def _screen_task(task) -> tuple[int, pd.DataFrame]:
@@ -88,8 +113,16 @@ def _screen_task(task) -> tuple[int, pd.DataFrame]:
 
 
 def _full_task(task) -> tuple[str, dict]:
+    """One layout's judge (or full analysis).  A layout whose analysis raises or runs past
+    the time limit does not stop the run: it comes back ``stage = 'failed'`` with the
+    reason in ``failure`` (kept in its checkpoint, listed in ``manifest.json``)."""
     key, row, seed, analyse = task
-    return key, score.full_scores(_CAT, pd.Series(row), seed=seed, analyse=analyse)
+    try:
+        return key, _limited(score.full_scores, _CAT, pd.Series(row), seed, analyse)
+    except Exception as exc:  # noqa: BLE001 - any failure of one layout is recorded, not raised
+        reason = " ".join(f"{type(exc).__name__}: {exc}".split())
+        log.warning("layout %s failed: %s", key, reason)
+        return key, {"stage": "failed", "failure": reason, "motion_verdict": "failed"}
 
 
 # -------------------------------------------------------------------------- helpers
@@ -161,11 +194,11 @@ def _prepare_checkpoint(ck: Path, meta: dict) -> None:
     atomic_write(mpath, json.dumps(meta, indent=2, sort_keys=True))
 
 
-def _pool(jobs: int, space: Space):
+def _pool(jobs: int, space: Space, timeout: float | None = LAYOUT_TIMEOUT):
     if jobs <= 1:
-        _init(space)
+        _init(space, timeout)
         return None
-    return ProcessPoolExecutor(max_workers=jobs, initializer=_init, initargs=(space,))
+    return ProcessPoolExecutor(max_workers=jobs, initializer=_init, initargs=(space, timeout))
 
 
 def _map(pool, fn, tasks):
@@ -206,6 +239,7 @@ def enumerate_space(
     progress: bool = True,
     chunk_size: int = CHUNK,
     report: bool = True,
+    layout_timeout: float | None = LAYOUT_TIMEOUT,
 ) -> RunSummary:
     """Run the whole pipeline (see the module docstring); returns the ranked table."""
     t0 = time.perf_counter()
@@ -213,7 +247,7 @@ def enumerate_space(
     seed = space.seed if seed is None else seed
     top = space.top if top is None else top
     out = Path(out) if out is not None else Path("results") / space.name
-    out.mkdir(parents=True, exist_ok=True)
+    ensure_dir(out)
     ck = out / "checkpoint"
     cat = generate.catalog(space)
     tasks, total = _tasks(cat, seed, chunk_size, limit)
@@ -228,7 +262,7 @@ def enumerate_space(
     bar = tqdm(total=total, initial=sum(_task_size(t) for t in tasks if t[1] in done), unit="layout",
                file=sys.stderr, disable=not progress, desc=f"screen {space.name}", dynamic_ncols=True)
     t1 = time.perf_counter()
-    pool = _pool(jobs, space)
+    pool = _pool(jobs, space, layout_timeout)
     sizes = {t[1]: _task_size(t) for t in tasks}
     try:
         for index, df in _map(pool, _screen_task, todo):
@@ -308,7 +342,9 @@ def enumerate_space(
         "not_converged": int((~ranked["converged"].astype(bool)).sum()) if len(ranked) else 0,
         "judged": len(judged),
         "top_stable": bool(stable),
+        "failed": sum(1 for d in full.values() if d.get("stage") == "failed"),
     }
+    failed = [{"key": k, "failure": d.get("failure", "")} for k, d in sorted(full.items()) if d.get("stage") == "failed"]
     if not counts["top_stable"]:
         log.warning("the top %d is not stable after %d judged layouts: rows with stage 'screen' "
                     "in it carry screen figures (first-order primitives)", top, max(100, MAX_FULL_FACTOR * top))
@@ -343,6 +379,7 @@ def enumerate_space(
         "symmetries": [s.name for s in cat.symmetries], "counts": counts, "timings": timings,
         "versions": _versions(), "columns": list(ranked.columns),
         "rank_by": [str(k) for k in space.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "layout_timeout_s": layout_timeout, "failed": failed,
     }
     tables.write_manifest(out, manifest)
     return RunSummary(out, counts, timings, ranked)
