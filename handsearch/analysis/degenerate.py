@@ -45,15 +45,6 @@ HAIR = 100.0
 _LINE_TYPES = (JointType.R, JointType.H, JointType.C)
 
 
-def _rank(rows: np.ndarray, L: float) -> int:
-    if rows.size == 0:
-        return 0
-    S = np.array(rows, dtype=float)
-    S[:, 3:] /= L
-    s = np.linalg.svd(S, compute_uv=False)
-    return int(np.sum(s > RANK_TOL * max(1.0, s[0])))
-
-
 def _on_line(p: np.ndarray, a: np.ndarray, d: np.ndarray, L: float) -> bool:
     d = d / np.linalg.norm(d)
     off = (p - a) - np.dot(p - a, d) * d
@@ -78,14 +69,14 @@ def _finger_notes(hand: HandSpec, L: float) -> list[str]:
         pairs = []
         for a, b in itertools.combinations(joints, 2):
             tw = np.vstack([a.twists(), b.twists()])
-            if _rank(tw, L) < len(tw):
+            if linalg.scaled_rank(tw, L) < len(tw):
                 pairs.append((a, b))
                 notes.append(
                     f"finger {f.name}: joints {a.name} and {b.name} are dependent at the reference pose "
                     f"({_why_dependent(a, b, L)})"
                 )
         tw = f.joint_twists()
-        r = _rank(tw, L)
+        r = linalg.scaled_rank(tw, L)
         if not pairs and len(tw) and r < len(tw):
             notes.append(
                 f"finger {f.name}: its {len(tw)} joint coordinates span only {r} twists at the reference "
