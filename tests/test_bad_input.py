@@ -5,7 +5,8 @@ The corpus is ``tests/bad_inputs/``: each file's first line reads
 the whole file) and a fragment of the rule it must state.  Files starting ``hand_`` are
 hand files (run through ``analyze``), ``space_`` design spaces (run through ``enumerate``).
 Files that cannot carry a comment (empty, binary, not UTF-8, a directory, an unreadable
-path) are listed in :data:`FILE_LEVEL`.
+path) are listed in :data:`FILE_LEVEL`; URDF files (``urdf_``, analysed with ``--palm`` and
+``--tip`` options) in :data:`URDF`.
 """
 
 from __future__ import annotations
@@ -31,6 +32,20 @@ FILE_LEVEL = {
 }
 
 
+#: URDF cases: name -> (options, key path, rule fragment); ``<file>``: the whole file
+URDF = {
+    "urdf_not_xml.urdf": ("--palm palm --tip l2", "<file>", "is not a URDF file Pinocchio can read"),
+    "urdf_unknown_tip.urdf": ("--palm palm --tip nowhere", "--tip", "no link or frame 'nowhere'"),
+    "urdf_unknown_palm.urdf": ("--palm hand --tip l2", "--palm", "no link or frame 'hand'"),
+    "urdf_tip_not_below_palm.urdf": ("--palm l2 --tip l1", "--tip", "is not a descendant of the palm"),
+    "urdf_mimic_unknown.urdf": ("--palm palm --tip l2", "joints.j2.mimic", "names joint 'j9', which does not exist"),
+    "urdf_mimic_not_number.urdf": ("--palm palm --tip l2", "<file>", "multiplier value (two) is not a valid float"),
+    "urdf_q_unknown.urdf": ("--palm palm --tip l2 --q j7=0.1", "--q", "unknown joint 'j7'"),
+    "urdf_q_outside_limits.urdf": ("--palm palm --tip l2 --q j1=3", "--q", "j1=3 is outside the joint limits"),
+    "urdf_tip_twice.urdf": ("--palm palm --tip l2 --tip l2", "--tip", "each tip must be named once"),
+}
+
+
 def _expectation(path: Path) -> tuple[str, str]:
     first = path.read_text(encoding="utf-8").splitlines()[0]
     assert first.startswith("# expect: "), f"{path.name}: first line must be '# expect: KEY | RULE'"
@@ -45,7 +60,7 @@ def _argv(path: str, tmp: Path) -> list[str]:
 
 
 def _corpus() -> list[Path]:
-    return sorted(p for p in CORPUS.iterdir() if p.name not in FILE_LEVEL)
+    return sorted(p for p in CORPUS.iterdir() if p.name not in FILE_LEVEL and p.name not in URDF)
 
 
 def _assert_one_line(err: str, path: str, key: str, rule: str) -> None:
@@ -72,6 +87,19 @@ def test_corpus_file(path, tmp_path, capsys):
     out = capsys.readouterr()
     _assert_one_line(out.err, rel, key, rule)
     assert not (tmp_path / "out").exists(), "a rejected space must not create its output folder"
+
+
+@pytest.mark.parametrize("name", sorted(URDF))
+def test_urdf_file(name, capsys):
+    pytest.importorskip("pinocchio")
+    opts, key, rule = URDF[name]
+    rel = str((CORPUS / name).relative_to(ROOT))
+    assert main(["analyze", rel, *opts.split()]) == 2
+    _assert_one_line(capsys.readouterr().err, rel, "" if key == "<file>" else key, rule)
+
+
+def test_urdf_corpus_is_listed():
+    assert sorted(p.name for p in CORPUS.glob("urdf_*")) == sorted(URDF)
 
 
 @pytest.mark.parametrize("name", sorted(FILE_LEVEL))

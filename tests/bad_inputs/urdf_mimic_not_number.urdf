@@ -1,0 +1,6 @@
+<robot name="demo"><link name="palm"/><link name="l1"/><link name="l2"/>
+<joint name="j1" type="revolute"><parent link="palm"/><child link="l1"/>
+  <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+  <origin xyz="0 0 0.04"/><axis xyz="0 1 0"/><mimic joint="j1" multiplier="two"/>
+  <limit lower="-2" upper="2" effort="1" velocity="1"/></joint></robot>
