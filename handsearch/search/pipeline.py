@@ -76,8 +76,13 @@ def _init(space: Space, timeout: float | None = LAYOUT_TIMEOUT) -> None:
     _TIMEOUT = timeout
 
 
+class _Alarm(BaseException):
+    """The per-layout time limit went off (a BaseException: no ``except Exception`` in the
+    analysis can swallow it; :func:`_full_task` turns it into a :class:`LayoutTimeout`)."""
+
+
 def _on_alarm(signum, frame):
-    raise LayoutTimeout(f"ran past the per-layout time limit of {_TIMEOUT:g} s")
+    raise _Alarm
 
 
 def _limited(fn, *args):
@@ -118,7 +123,10 @@ def _full_task(task) -> tuple[str, dict]:
     reason in ``failure`` (kept in its checkpoint, listed in ``manifest.json``)."""
     key, row, seed, analyse = task
     try:
-        return key, _limited(score.full_scores, _CAT, pd.Series(row), seed, analyse)
+        try:
+            return key, _limited(score.full_scores, _CAT, pd.Series(row), seed, analyse)
+        except _Alarm:
+            raise LayoutTimeout(f"ran past the per-layout time limit of {_TIMEOUT:g} s") from None
     except Exception as exc:  # noqa: BLE001 - any failure of one layout is recorded, not raised
         reason = " ".join(f"{type(exc).__name__}: {exc}".split())
         log.warning("layout %s failed: %s", key, reason)
