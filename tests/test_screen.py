@@ -142,3 +142,48 @@ finger:
             assert (r.object_dof[b], r.uncontrollable_dof[b]) == (F.object_dof, F.uncontrollable_dof), key
             checked += 1
     assert checked >= len(L) // 2
+
+
+_BUDGET3 = """
+name: budget3
+fingers: 3
+palm: {bases: {pattern: circle, radius: 30, count: 6}}
+finger:
+  topologies: [RR, UR, RRR, PRR, URR, RRRR]
+  axes: [x, z, radial, tangential, parallel]
+  length: 40
+  contact: {type: [point, soft], radius: 15, height: 60}
+object: {reference: [0, 0, 60]}
+actuation: {policy: budget, max: 4}
+"""
+
+
+def _budget_jacobians(n, seed, spread):
+    """Limb Jacobians of ``n`` random three-finger layouts at random joint values."""
+    from handsearch.space import loads
+
+    cat = generate.catalog(loads(_BUDGET3, "budget3.yaml"))
+    ca = screen.choice_arrays(cat)
+    L = generate.sample_layouts(cat, n, seed)[3]
+    tw = ca.tw[L].copy()
+    scale = screen._scale(ca, L, np.array([0.0, 0.0, 60.0]))
+    tw[..., 3:] = np.where(ca.rot[L][..., None], tw[..., 3:] / scale[:, None, None, None], tw[..., 3:])
+    theta = np.random.default_rng(seed).standard_normal(L.shape + (ca.kc,)) * spread * ca.valid[L]
+    J, _ = screen._limbs(tw, theta)
+    return J, ca.actuable[L]
+
+
+@pytest.mark.parametrize("seed,spread", [
+    (2, 0.3), pytest.param(1, 0.0, marks=pytest.mark.slow), pytest.param(3, 1.0, marks=pytest.mark.slow)])
+def test_budget_factorization_matches_exhaustive(seed, spread):
+    """The one-factorization budget pick is the exhaustive pick (same subset, not only the
+    same figures) on random layouts, at the singular reference (spread 0) and away from it;
+    only rows flagged ill-conditioned may differ, and they are rare."""
+    J, act = _budget_jacobians(120, seed, spread)
+    fast, ill, slow = screen._budget(J, act, 4)
+    ref = screen._budget_exhaustive(J, act, 4)
+    same = (fast == ref).all((1, 2))
+    assert (same | ill).all(), np.flatnonzero(~same & ~ill)
+    assert ill.mean() < 0.05 and len(J) > 100
+    # the pick is an optimum of the uncontrollable DOF (checked with the screen's ranks)
+    assert (screen._unc(J, fast) == screen._unc(J, ref))[~ill].all()
