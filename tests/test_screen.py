@@ -180,7 +180,7 @@ def test_budget_factorization_matches_exhaustive(seed, spread):
     same figures) on random layouts, at the singular reference (spread 0) and away from it;
     only rows flagged ill-conditioned may differ, and they are rare."""
     J, act = _budget_jacobians(120, seed, spread)
-    fast, ill, slow = screen._budget(J, act, 4)
+    fast, ill, _ = screen._budget(J, act, 4)
     ref = screen._budget_exhaustive(J, act, 4)
     same = (fast == ref).all((1, 2))
     assert (same | ill).all(), np.flatnonzero(~same & ~ill)

@@ -478,7 +478,7 @@ def _budget(J, actuable, kmax):
     complex_ = (qa > QMAX).any(1)
     f0, mask0 = _pivot_greedy(np.zeros((B, m, 1), np.int64) - 1, np.arange(B), b, a, idle, free,
                               limb, np.minimum(kmax, d), ill)
-    best_f, best_mask = f0, mask0
+    best_mask = mask0
     rest = np.flatnonzero((f0 < np.minimum(kmax, d)) & ~complex_ & (hcount.sum(1) > 0))
     if len(rest):
         hmax, qmax = hcount[rest].max(0), np.minimum(qa[rest].max(0), QMAX)
