@@ -96,3 +96,29 @@ def test_sampling_is_seeded():
     assert all(np.array_equal(a[k], b[k]) for k in a)
     for rows in a.values():
         assert np.array_equal(generate.canonical_form(cat, rows), rows)
+
+
+def test_lazy_chunks_equal_the_materialised_ones():
+    """``chunks`` computes chunks on demand; they are the chunks of the old list, cut for
+    cut, across finger counts and chunk sizes, and a 10¹³-candidate space costs nothing."""
+    sp = loads("""
+name: mixed
+fingers: [2, 3]
+palm: {bases: {pattern: circle, radius: 30, count: 5}}
+finger: {topologies: [RR, RRR], axes: [y, z, radial], length: 40, contact: {radius: 15, height: 60}}
+""", "mixed.yaml")
+    cat = generate.catalog(sp)
+    for size in (1, 5, 97, 4096, 10**6):
+        ref = generate._chunks_list(cat, size)
+        lazy = generate.chunks(cat, size)
+        assert len(lazy) == len(ref) and tuple(lazy) == ref
+        assert lazy[-1] == ref[-1] and lazy[1:4] == ref[1:4]
+    big = generate.catalog(loads("""
+name: big
+fingers: 6
+palm: {bases: {pattern: circle, radius: 30, count: 12}}
+finger: {topologies: [RR, RRR], axes: [x, y, z], length: 40, contact: {radius: 15, height: 60}}
+""", "big.yaml"))
+    lazy = generate.chunks(big, 4096)
+    assert sum(big.segment_sizes) > 10**12 and len(lazy) > 10**8
+    assert lazy[len(lazy) // 2].size == 4096 and lazy[-1] == generate.Chunk(len(lazy) - 1, lazy[-1].parts)

@@ -124,6 +124,11 @@ finger:
         "kinds.yaml",
     )
     cat = generate.catalog(sp)
+    ca = screen.choice_arrays(cat)
+    for c, d in enumerate(cat.designs):  # the cached twists are the spec's, bit for bit
+        f = d.finger(1)
+        tw = ca.tw[c][ca.valid[c]]
+        assert np.array_equal(tw, f.limb_twists()) and ca.names[c] == f.coordinates
     L = np.array(list(generate.iter_layouts(cat)))
     L = L[np.random.default_rng(1).choice(len(L), min(40, len(L)), replace=False)]
     r = screen.screen(cat, L, seed=0)

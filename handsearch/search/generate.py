@@ -55,9 +55,10 @@ Examples
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -84,6 +85,7 @@ __all__ = [
     "JOINT_LETTERS",
     "Catalog",
     "Chunk",
+    "Chunks",
     "Counts",
     "Design",
     "Symmetry",
@@ -213,15 +215,17 @@ def _resolve(word, base: Vec, prev: Vec | None):
 def _designs_at(base_idx: int, base: Vec, fo: FingerOptions, O: Vec) -> list[Design]:
     out: dict[tuple, Design] = {}
     r = _radial(base)
+    memo: dict = {}
+    keys = _Keys(np.eye(3))
     for top in fo.topologies:
         slots = [{"U": 2, "S": 0}.get(t, 1) for t in top]
         for combo in itertools.product(*fo.slot_options(top)):
             for length in fo.lengths:
                 for ct in fo.contact_types:
-                    d = _make_design(base_idx, base, fo, top, slots, combo, length, ct, r, O)
+                    d = _make_design(base_idx, base, fo, top, slots, combo, length, ct, r, O, memo)
                     if d is None:
                         continue
-                    key = _geometry_key(d, np.eye(3))
+                    key = keys(d)
                     out.setdefault(key, d)
     return sorted(out.values(), key=lambda d: _sort_key(d, fo))
 
@@ -230,7 +234,7 @@ def _sort_key(d: Design, fo: FingerOptions):
     return (fo.topologies.index(d.topology), d.label)
 
 
-def _make_design(base_idx, base, fo, top, slots, combo, length, ct, r, O) -> Design | None:
+def _make_design(base_idx, base, fo, top, slots, combo, length, ct, r, O, memo) -> Design | None:
     k = len(top)
     axes: list[tuple[Vec, ...]] = []
     labels: list[str] = []
@@ -249,6 +253,16 @@ def _make_design(base_idx, base, fo, top, slots, combo, length, ct, r, O) -> Des
         if t == "U" and _parallel(ax[0], ax[1]):
             return None
         axes.append(tuple(ax))
+    got = memo.get((k, length, ct))
+    if got is None:
+        got = memo[(k, length, ct)] = _points(base, fo, k, length, ct, r, O)
+    points, cp, normal = got
+    lab = f"{top}({','.join(labels)})/{length}/{ct.value}"
+    return Design(base_idx, lab, top, tuple(axes), points, ct, cp, normal, fo.pitch)
+
+
+def _points(base, fo, k, length, ct, r, O):
+    """Joint points, contact point and normal of a chain of ``k`` joints at a base."""
     points = []
     for j in range(k):
         h = Fraction(0) if k == 1 else length * Fraction(j, k - 1)
@@ -261,8 +275,7 @@ def _make_design(base_idx, base, fo, top, slots, combo, length, ct, r, O) -> Des
     if ct in (ContactType.SOFT, ContactType.SLIDING):
         n = tuple(O[i] - cp[i] for i in range(3))
         normal = n if any(float(c) != 0 for c in n) else r
-    lab = f"{top}({','.join(labels)})/{length}/{ct.value}"
-    return Design(base_idx, lab, top, tuple(axes), tuple(points), ct, cp, normal, fo.pitch)
+    return tuple(points), cp, normal
 
 
 def _rd(x: float) -> float:
@@ -290,18 +303,62 @@ def _dir_key(v) -> tuple:
 
 def _geometry_key(d: Design, M) -> tuple:
     """Rounded geometry of a design mapped by the orthogonal matrix ``M`` (sense-free axes)."""
-    M = M.tolist() if isinstance(M, np.ndarray) else M
-    det = (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) - M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0])
-           + M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0]))
-    joints = []
-    for t, ax, p in zip(d.topology, d.axes, d.points):
-        a = tuple(_dir_key(_mv(M, x)) for x in ax)
-        pt = tuple(_rd(c) for c in _mv(M, p))
-        pitch = _rd(float(d.pitch) * det) if t == "H" else 0.0
-        joints.append((t, a, pt, pitch))
-    cp = tuple(_rd(c) for c in _mv(M, d.contact_point))
-    cn = _dir_key(_mv(M, d.contact_normal)) if d.contact_normal is not None else None
-    return (tuple(joints), d.contact_type.value, cp, cn)
+    return _Keys(M)(d)
+
+
+class _Keys:
+    """:func:`_geometry_key` under one map ``M``, remembering every vector it has seen.
+
+    Designs share a handful of axes and points, so rounding (``Fraction`` → float →
+    ``round``) happens once per distinct vector: the same floats, a fraction of the work.
+    """
+
+    __slots__ = ("M", "det", "dirs", "pitch", "pts", "seen_dirs", "seen_pts")
+
+    def __init__(self, M):
+        M = M.tolist() if isinstance(M, np.ndarray) else M
+        self.M = M
+        self.det = (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1])
+                    - M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0])
+                    + M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0]))
+        self.dirs: dict = {}
+        self.pts: dict = {}
+        self.pitch: dict = {}
+        # id(vector) -> (vector, key): skips hashing Fractions; holding the vector keeps
+        # its id from being reused
+        self.seen_dirs: dict = {}
+        self.seen_pts: dict = {}
+
+    @staticmethod
+    def _get(v, table, seen, make):
+        hit = seen.get(id(v))
+        if hit is not None and hit[0] is v:
+            return hit[1]
+        k = table.get(v)
+        if k is None:
+            k = table[v] = make(v)
+        seen[id(v)] = (v, k)
+        return k
+
+    def dir(self, v):
+        return self._get(v, self.dirs, self.seen_dirs, lambda u: _dir_key(_mv(self.M, u)))
+
+    def pt(self, v):
+        return self._get(v, self.pts, self.seen_pts, lambda u: tuple(_rd(c) for c in _mv(self.M, u)))
+
+    def __call__(self, d: Design) -> tuple:
+        joints = []
+        for t, ax, p in zip(d.topology, d.axes, d.points):
+            a = tuple(self.dir(x) for x in ax)
+            if t == "H":
+                pitch = self.pitch.get(d.pitch)
+                if pitch is None:
+                    pitch = self.pitch[d.pitch] = _rd(float(d.pitch) * self.det)
+            else:
+                pitch = 0.0
+            joints.append((t, a, self.pt(p), pitch))
+        cn = self.dir(d.contact_normal) if d.contact_normal is not None else None
+        return (tuple(joints), d.contact_type.value, self.pt(d.contact_point), cn)
 
 
 # ------------------------------------------------------------------------- symmetries
@@ -367,8 +424,9 @@ def _symmetries(space: Space, designs: list[Design], base_start: np.ndarray) -> 
     O = as_float(space.reference)
     L = max(1.0, float(np.abs(np.vstack([B, O[None]])).max()))
     lookup: dict[tuple, int] = {}
+    ident = _Keys(np.eye(3))
     for i, d in enumerate(designs):
-        lookup[(d.base, _geometry_key(d, np.eye(3)))] = i
+        lookup[(d.base, ident(d))] = i
     out = []
     for name, M in _candidate_maps(B):
         perm = _maps_set(M, B)
@@ -376,16 +434,32 @@ def _symmetries(space: Space, designs: list[Design], base_start: np.ndarray) -> 
             continue
         if not _fixes_primitives(M, space, L):
             continue
-        cmap = np.array(
-            [lookup.get((int(perm[d.base]), _geometry_key(d, M)), -1) for d in designs], dtype=np.int64
-        )
+        keys = _Keys(M)
+        cmap = np.array([lookup.get((int(perm[d.base]), keys(d)), -1) for d in designs], dtype=np.int64)
         out.append(Symmetry(name, M, cmap))
     return tuple(out)
 
 
 # --------------------------------------------------------------------------- catalog
+_CATALOGS: dict = {}  #: (space, source) -> Catalog: built once per process (workers fork it)
+
+
 def catalog(space: Space) -> Catalog:
-    """Resolve every finger design at every base, the palm symmetries and the segments."""
+    """Resolve every finger design at every base, the palm symmetries and the segments.
+
+    Built once per space and process (catalogs are immutable); a process pool forked
+    after the first build inherits it.
+    """
+    key = (space, space.source)
+    got = _CATALOGS.get(key)
+    if got is None:
+        if len(_CATALOGS) >= 4:
+            _CATALOGS.pop(next(iter(_CATALOGS)))
+        got = _CATALOGS[key] = _build_catalog(space)
+    return got
+
+
+def _build_catalog(space: Space) -> Catalog:
     designs: list[Design] = []
     starts = [0]
     for b, base in enumerate(space.bases):
@@ -410,8 +484,75 @@ def catalog(space: Space) -> Catalog:
     return Catalog(space, tuple(designs), base_start, syms, tuple(segs), tuple(sizes), raw)
 
 
-def chunks(cat: Catalog, size: int = 4096) -> tuple[Chunk, ...]:
-    """Split the candidate stream into chunks of at most ``size`` (never mixing finger counts)."""
+class Chunks(Sequence):
+    """The chunks of a candidate stream, computed on demand (see :func:`chunks`).
+
+    Holds only per-group offsets, so even a space of 10¹³ candidates costs a few bytes;
+    ``len``, indexing (negative too), slicing and iteration behave as on the tuple of
+    every chunk.
+    """
+
+    __slots__ = ("_cat", "_groups", "_n", "_size", "_starts")
+
+    def __init__(self, cat: Catalog, size: int):
+        if size < 1:
+            raise ValueError(f"chunk size must be >= 1, got {size}")
+        self._cat, self._size = cat, size
+        # maximal runs of segments with one finger count: (first segment, cumulative sizes)
+        groups: list[tuple[int, list[int]]] = []
+        prev = None
+        for s, (combo, total) in enumerate(zip(cat.segments, cat.segment_sizes)):
+            if prev is None or len(combo) != prev:
+                groups.append((s, [0]))
+            prev = len(combo)
+            groups[-1][1].append(groups[-1][1][-1] + int(total))
+        self._groups = groups
+        starts = [0]
+        for _, cum in groups:
+            starts.append(starts[-1] + -(-cum[-1] // size))
+        self._starts = starts
+        self._n = starts[-1]
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return tuple(self[j] for j in range(*i.indices(self._n)))
+        i = int(i)
+        if i < 0:
+            i += self._n
+        if not 0 <= i < self._n:
+            raise IndexError(f"chunk index out of range: {i} of {self._n}")
+        g = bisect.bisect_right(self._starts, i) - 1
+        first, cum = self._groups[g]
+        lo = (i - self._starts[g]) * self._size
+        hi = min(lo + self._size, cum[-1])
+        parts = []
+        k = bisect.bisect_right(cum, lo) - 1
+        while k < len(cum) - 1 and cum[k] < hi:
+            a, b = max(lo, cum[k]), min(hi, cum[k + 1])
+            if b > a:
+                parts.append((first + k, a - cum[k], b - cum[k]))
+            k += 1
+        return Chunk(i, tuple(parts))
+
+    def __iter__(self) -> Iterator[Chunk]:
+        for i in range(self._n):
+            yield self[i]
+
+
+def chunks(cat: Catalog, size: int = 4096) -> Chunks:
+    """Split the candidate stream into chunks of at most ``size`` (never mixing finger counts).
+
+    A lazy sequence (:class:`Chunks`): nothing is materialised, so the space's size
+    costs no memory.
+    """
+    return Chunks(cat, size)
+
+
+def _chunks_list(cat: Catalog, size: int = 4096) -> tuple[Chunk, ...]:
+    """Every chunk, materialised (the reference :class:`Chunks` is tested against)."""
     out: list[Chunk] = []
     parts: list[tuple[int, int, int]] = []
     fill = 0

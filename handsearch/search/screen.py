@@ -62,7 +62,7 @@ from handsearch.core.tolerances import (
     SCREEN_WALK,
     ZERO_ROTATION,
 )
-from handsearch.model.spec import ACTUABLE_TYPES
+from handsearch.model.spec import ACTUABLE_TYPES, Contact, Joint, JointType
 from handsearch.search import primitives as prim
 from handsearch.search.generate import Catalog, default_actuated
 from handsearch.search.library import probe_hand
@@ -100,40 +100,65 @@ class ChoiceArrays:
 
 @lru_cache(maxsize=8)
 def choice_arrays(cat: Catalog) -> ChoiceArrays:
-    """Padded twist arrays of every choice of a catalog (cached per catalog)."""
-    fingers = [d.finger(1) for d in cat.designs]
-    kpad = max(len(f.coordinates) for f in fingers)
-    cpad = max(len(f.contact.coordinates) for f in fingers)
+    """Padded twist arrays of every choice of a catalog (cached per catalog).
+
+    Designs share joints, contacts and chains, so twists are computed once per joint
+    geometry and contact, and names and actuation once per chain (the same floats as
+    :meth:`handsearch.spec.Finger.limb_twists`, which the tests check).
+    """
+    designs = cat.designs
+    per_top = {}  # topology -> (coordinate names, actuable mask, actuated mask, n joints)
+    joint_tw: dict[tuple, np.ndarray] = {}
+    contact_tw: dict[tuple, np.ndarray] = {}
+    for c, d in enumerate(designs):
+        if d.topology not in per_top:
+            f = d.finger(1)
+            coords = f.coordinates
+            able = {x for j in f.joints if j.type in ACTUABLE_TYPES for x in j.coordinates}
+            act = set(default_actuated(cat, [c]))
+            per_top[d.topology] = (coords, [x in able for x in coords], [x in act for x in coords],
+                                   len(f.joints))
+    kpad = max(len(v[0]) for v in per_top.values())
+    cpad = max(t.dof for t in {d.contact_type for d in designs})
     kc = max(kpad + cpad, 1)
-    pp = max(len(f.joints) + 1 for f in fingers)
-    nc = len(fingers)
+    pp = max(v[3] + 1 for v in per_top.values())
+    nc = len(designs)
     tw = np.zeros((nc, kc, 6))
     valid = np.zeros((nc, kc), bool)
     actuable = np.zeros((nc, kc), bool)
     actuated = np.zeros((nc, kc), bool)
     pts = np.zeros((nc, pp, 3))
     nj = np.zeros(nc, np.int64)
-    for c, f in enumerate(fingers):
-        jt = f.joint_twists()
-        ct = f.contact.twists()
+    names = []
+    for c, d in enumerate(designs):
+        coords, able, act, njoints = per_top[d.topology]
+        rows = []
+        for t, ax, pt in zip(d.topology, d.axes, d.points):
+            key = (t, ax, pt, d.pitch if t == "H" else 0)
+            got = joint_tw.get(key)
+            if got is None:
+                got = joint_tw[key] = Joint("A1", JointType(t), ax, pt, key[3]).twists()
+            rows.append(got)
+        ckey = (d.contact_type, d.contact_point, d.contact_normal)
+        ct = contact_tw.get(ckey)
+        if ct is None:
+            ct = contact_tw[ckey] = Contact("C1", *ckey).twists()
+        jt = np.concatenate(rows) if rows else np.zeros((0, 6))
         tw[c, : len(jt)] = jt
         tw[c, kpad : kpad + len(ct)] = ct
         valid[c, : len(jt)] = True
         valid[c, kpad : kpad + len(ct)] = True
-        coords = f.coordinates
-        act = set(default_actuated(cat, [c]))
-        able = {x for j in f.joints if j.type in ACTUABLE_TYPES for x in j.coordinates}
-        actuable[c, : len(coords)] = [x in able for x in coords]
-        actuated[c, : len(coords)] = [x in act for x in coords]
-        p = [j.point for j in f.joints if j.point is not None] + [f.contact.point]
-        arr = np.array([[float(x) for x in q] for q in p])
-        pts[c] = np.vstack([arr, np.repeat(arr[:1], pp - len(arr), axis=0)])
-        nj[c] = len(f.joints)
+        actuable[c, : len(coords)] = able
+        actuated[c, : len(coords)] = act
+        p = list(d.points) + [d.contact_point]
+        pts[c, : len(p)] = [[float(x) for x in q] for q in p]
+        pts[c, len(p) :] = pts[c, 0]
+        nj[c] = njoints
+        names.append(coords)
     rot = np.linalg.norm(tw[..., :3], axis=-1) > ZERO_ROTATION
     probe = probe_hand(cat.space.reference)
     basis = tuple(prim.algebra(prim.product(p, probe)) for p in cat.space.primitives)
-    return ChoiceArrays(kc, tw, rot, valid, actuable, actuated, pts, nj,
-                        tuple(f.coordinates for f in fingers), basis)
+    return ChoiceArrays(kc, tw, rot, valid, actuable, actuated, pts, nj, tuple(names), basis)
 
 
 # ------------------------------------------------------------------------ batch maths
@@ -318,6 +343,8 @@ class ScreenResult:
     n_coordinates: np.ndarray
     actuated: np.ndarray  #: (B, m·KC) actuated columns
     primitives: np.ndarray  #: (B, n_primitives) first-order "meets"
+    #: (B,) the budget pick rests on a rank decided within ``GUARD`` of its tolerance
+    ill_conditioned: np.ndarray | None = None
 
     @property
     def controllable_dof(self) -> np.ndarray:
@@ -642,9 +669,9 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> 
             J[rows], _ = _limbs(tw[rows], theta[rows].reshape(len(rows), m, kc))
 
     if pol.policy == "budget":
-        act, _ill, _cx = _budget(J, ca.actuable[L], pol.max)
+        act, ill, _ = _budget(J, ca.actuable[L], pol.max)
     else:
-        act = ca.actuated[L]
+        act, ill = ca.actuated[L], np.zeros(B, bool)
     cfg, obj, idle, unc, _, F, rF = _dims(J, valid, act)
     if perturb:
         rcfg, robj, ridle, runc, rJ0, F0, rF0 = _dims(J0, valid, act)
@@ -684,5 +711,5 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> 
         ref_object_dof=robj, ref_uncontrollable_dof=runc, ref_idle_dof=ridle,
         reference_singular=ref_sing & converged, converged=converged, dexterity=dexterity,
         n_joints=ca.n_joints[L].sum(1), n_coordinates=valid.sum((1, 2)),
-        actuated=act.reshape(B, -1), primitives=prims,
+        actuated=act.reshape(B, -1), primitives=prims, ill_conditioned=ill,
     )
