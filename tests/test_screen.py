@@ -165,7 +165,7 @@ actuation: {policy: budget, max: 4}
 
 def _budget_jacobians(n, seed, spread):
     """Limb Jacobians of ``n`` random three-finger layouts at random joint values."""
-    from handsearch.space import loads
+    from handsearch.search.space import loads
 
     cat = generate.catalog(loads(_BUDGET3, "budget3.yaml"))
     ca = screen.choice_arrays(cat)
