@@ -137,3 +137,21 @@ def test_reposed_hand_at_its_reference_is_the_hand_at_that_configuration(hand):
     if not len(at.object_twists):
         return
     assert span_equal(at.object_twists, ref.object_twists, hand.length_scale())
+
+
+def test_batched_limb_solver_matches_the_scalar_one():
+    """solve_limbs (one Levenberg–Marquardt per row, all rows at once) gives the scalar
+    solver's residuals on reachable and unreachable targets, limbs padded to one size."""
+    from handsearch.model.handfile import load_hand
+
+    rng = np.random.default_rng(4)
+    hand = load_hand("search_spaces/hands/3F-2UR1RR.yaml")
+    model = numeric.build(hand)
+    G = [screws.exp6(rng.standard_normal(6) * s) for s in (1e-3, 1e-2, 0.1, 0.3) for _ in range(3)]
+    ref_cfg = numeric.reference_config(model)
+    G += [numeric.walk(model, ref_cfg, rng, steps=1, step=s).g for s in (0.01, 0.05, 0.1, 0.2)]
+    G = np.stack(G)
+    ref = np.array([numeric.member_residual(model, g) for g in G])
+    got = numeric.member_residual(model, G)
+    assert np.allclose(got, ref, rtol=1e-8, atol=1e-13)
+    assert (ref[-4:] < 1e-10).all() and (ref[:-4] > 1e-6).any()

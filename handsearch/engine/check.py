@@ -166,20 +166,25 @@ def check_model(model: numeric.Model, product: Product, seed: int = 0, direction
         if nobj > GEOM_TOL:
             mdirs.append(d / nobj)
     r_in, r_out = [], []
-    for t in scales:
-        worst = 0.0
-        for c in cdirs:
-            g = numeric.fk(ptw, t * c)
-            worst = max(worst, numeric.member_residual(model, g))
-        r_in.append(worst)
-        worst = 0.0
+    # every (scale, direction) target solved in one batch
+    if cdirs:
+        G = np.stack([numeric.fk(ptw, t * c) for t in scales for c in cdirs])
+        res_in = numeric.member_residual(model, G).reshape(len(scales), len(cdirs)).max(1)
+    targets, which = [], []
+    for si, t in enumerate(scales):
+        r_in.append(float(res_in[si]) if cdirs else 0.0)
         for d in mdirs:
             try:
                 cfg = numeric.project(model, numeric.advance(model, ref, t * d))
             except NumericError:  # a direction that leaves the manifold is skipped
                 continue
-            worst = max(worst, numeric.solve_limb(ptw, cfg.g)[1])
-        r_out.append(worst)
+            targets.append(cfg.g)
+            which.append(si)
+    r_out = [0.0] * len(scales)
+    if targets:
+        _, res = numeric.solve_limbs(np.broadcast_to(ptw, (len(targets),) + ptw.shape), np.stack(targets))
+        for si, x in zip(which, res):
+            r_out[si] = max(r_out[si], float(x))
     contained = _order(r_in, scales)
     includes = _order(r_out, scales)
     rank = {"finite": 2, "first-order": 1, "no": 0}
@@ -235,5 +240,6 @@ def contained_in_motion(hand: HandSpec, product: Product, seed: int = 0, locked=
         return "finite"
     cdirs = [rng.standard_normal(len(ptw)) for _ in range(directions)]
     cdirs = [c / np.linalg.norm(c) for c in cdirs]
-    r_in = [max(numeric.member_residual(model, numeric.fk(ptw, t * c)) for c in cdirs) for t in scales]
+    G = np.stack([numeric.fk(ptw, t * c) for t in scales for c in cdirs])
+    r_in = [float(x) for x in numeric.member_residual(model, G).reshape(len(scales), len(cdirs)).max(1)]
     return _order(r_in, scales)

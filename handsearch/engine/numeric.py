@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from handsearch.core import linalg, screws
+from handsearch.core import batched, linalg, screws
 from handsearch.core.tolerances import (
     FINITE_TOL,
     JUDGE_WALK,
@@ -62,6 +62,7 @@ __all__ = [
     "sample_configs",
     "solve_coupled",
     "solve_limb",
+    "solve_limbs",
     "tangent",
     "to_palm_twists",
     "to_scaled_displacement",
@@ -489,15 +490,97 @@ def solve_coupled(model: Model, g: np.ndarray, max_iter: int = 200) -> tuple[np.
     return theta, max(float(np.linalg.norm(p)) for p in parts)
 
 
-def member_residual(model: Model, g: np.ndarray) -> float:
+def _limb_jacobians(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`limb_jacobian` over rows: twists ``(R, k, 6)``, values ``(R, k)``."""
+    R, k, _ = tw.shape
+    g = np.broadcast_to(np.eye(4), (R, 4, 4))
+    J = np.empty((R, 6, k))
+    E = batched.exp6_batch(tw * theta[..., None])
+    for j in range(k):
+        J[:, :, j] = batched.adjoint_apply_batch(g, tw[:, j])
+        g = g @ E[:, j]
+    return J, g
+
+
+def solve_limbs(twists: np.ndarray, G: np.ndarray, max_iter: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`solve_limb` for many problems at once, one Levenberg–Marquardt per row.
+
+    ``twists`` ``(R, k, 6)`` (limbs padded with zero twists: a zero column only adds a
+    decoupled, damped coordinate that stays 0) and targets ``G`` ``(R, 4, 4)``, every
+    row solved from ``θ = 0`` with its own damping and stopping rules, as the scalar
+    solver.  Returns ``θ`` ``(R, k)`` and the residuals ``(R,)`` (scaled units).
+
+    Examples
+    --------
+    >>> tw = np.array([[[0, 0, 1, 0, 0, 0], [0, 0, 1, 0, -1, 0]]], dtype=float)
+    >>> G = fk(tw[0], [0.2, 0.1])[None]
+    >>> theta, res = solve_limbs(tw, G)
+    >>> bool(res[0] < 1e-12), np.round(theta, 6).tolist()
+    (True, [[0.2, 0.1]])
+    """
+    tw = np.asarray(twists, dtype=float)
+    G = np.asarray(G, dtype=float)
+    R, k, _ = tw.shape
+    theta = np.zeros((R, k))
+    Ginv = batched.inv_batch(G)
+    if k == 0 or R == 0:
+        return theta, np.linalg.norm(batched.log6_batch(Ginv), axis=-1) if R else np.zeros(0)
+    lam = np.full(R, 1e-6)
+    J, gi = _limb_jacobians(tw, theta)
+    r = batched.log6_batch(gi @ Ginv)
+    cost = (r * r).sum(-1)
+    active = np.ones(R, bool)
+    eye = np.eye(k)
+    for _ in range(max_iter):
+        active &= cost >= 1e-28
+        idx = np.flatnonzero(active)
+        if not len(idx):
+            break
+        Ja = J[idx]
+        Jt = np.swapaxes(Ja, 1, 2)
+        H = Jt @ Ja
+        gvec = (Jt @ r[idx][..., None])[..., 0]
+        diag = np.einsum("rkk->rk", H)
+        M = H + lam[idx, None, None] * (eye + diag[:, :, None] * eye)
+        dtheta = -np.linalg.solve(M, gvec[..., None])[..., 0]
+        th2 = theta[idx] + dtheta
+        J2, gi2 = _limb_jacobians(tw[idx], th2)
+        r2 = batched.log6_batch(gi2 @ Ginv[idx])
+        c2 = (r2 * r2).sum(-1)
+        better = c2 < cost[idx]
+        b = idx[better]
+        theta[b], J[b], r[b], cost[b] = th2[better], J2[better], r2[better], c2[better]
+        lam[b] = np.maximum(lam[b] / 10, 1e-12)
+        active[idx[better & (np.linalg.norm(dtheta, axis=1) < 1e-15)]] = False
+        w = idx[~better]
+        lam[w] *= 10
+        active[w[lam[w] > 1e8]] = False
+    return theta, np.sqrt(cost)
+
+
+def member_residual(model: Model, g: np.ndarray):
     """Largest limb residual of reaching object displacement ``g`` (scaled units).
 
-    Limbs are solved one by one, or all at once when linkage couplings tie them
-    (:func:`solve_coupled`).
+    ``g`` ``(4, 4)`` gives a float (scalar solver); a stack ``(N, 4, 4)`` gives the ``(N,)``
+    residuals, every limb and displacement solved in one batch (:func:`solve_limbs`).
+    Limbs tied by linkage couplings are solved all at once (:func:`solve_coupled`).
     """
-    if len(model.couplings):
-        return solve_coupled(model, g)[1]
-    return max(solve_limb(tw, g)[1] for tw in model.limbs)
+    g = np.asarray(g, dtype=float)
+    if len(model.couplings):  # linkage couplings tie the limbs: solved together
+        if g.ndim == 2:
+            return solve_coupled(model, g)[1]
+        return np.array([solve_coupled(model, x)[1] for x in g])
+    if g.ndim == 2:
+        return max(solve_limb(tw, g)[1] for tw in model.limbs)
+    N, m = len(g), len(model.limbs)
+    if m == 0 or N == 0:
+        return np.zeros(N)
+    k = max(len(tw) for tw in model.limbs)
+    tw = np.zeros((m, k, 6))
+    for i, t in enumerate(model.limbs):
+        tw[i, : len(t)] = t
+    _, res = solve_limbs(np.repeat(tw, N, axis=0), np.tile(g, (m, 1, 1)))
+    return res.reshape(m, N).max(0)
 
 
 def to_scaled_displacement(model: Model, g) -> np.ndarray:
