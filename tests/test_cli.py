@@ -98,3 +98,13 @@ def test_enumerate_bad_space_file(tmp_path, capsys):
     assert main(["enumerate", str(p), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "finger.topologies[0]" in err and str(p) in err
+
+
+def test_bench_pieces_agree_on_a_small_sample():
+    """The bench's Pinocchio baseline and its judge comparison agree with the screen."""
+    from handsearch.cli import bench
+
+    pin = bench.pinocchio_rate("search_spaces/quickstart.yaml", layouts=6)
+    assert pin["checked"] >= 4 and pin["agree"] == pin["checked"] and pin["rate"] > 0
+    ag = bench.agreement("search_spaces/quickstart.yaml", 6)
+    assert ag["checked"] >= 3 and ag["agree"] == ag["checked"]

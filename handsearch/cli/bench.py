@@ -1,62 +1,307 @@
-"""``handsearch bench``: throughput of the batched screen, in layouts per second per core.
+"""``handsearch bench``: the speed figures of issue 9 in one run, beside their baselines.
 
-Runs the screen of :mod:`handsearch.search.screen` on the first unique layouts of a design space
-in one process (one core), with and without the generic-configuration walk, and prints
-layouts/s.  ``python -m handsearch.cli.bench [SPACE] [--layouts N]`` works without the CLI.
+Rows (one core, BLAS single-threaded, unless a row says otherwise):
+
+* two-finger screen at generic configurations, layouts/s;
+* three-finger screen with budget actuation, layouts/s;
+* a per-layout Pinocchio evaluation of the same figures (each layout built as a
+  Pinocchio model with 3-D point constraints, ranks of its constraint Jacobian at the
+  screen's reference and generic configurations), layouts/s, and the screen's ratio;
+* ``enumerate two_finger`` wall time with ``--jobs 2`` and its speed-up over ``--jobs 1``
+  (``--quick``: ``--limit 2048``), ``enumerate three_finger`` wall time
+  (2 cores; not in ``--quick``);
+* peak resident memory of the whole run (the bench and every enumeration it ran);
+* agreement: on a seeded random sample of every space, the screen's DOF figures equal
+  the numeric judge's wherever the screen converged and the judge reached a regular
+  point; and the screen's figures equal Pinocchio's on the layouts it timed.  Any
+  disagreement makes the command exit 1.
+
+``python -m handsearch.cli.bench`` works without the CLI.
 
 Examples
 --------
->>> r = bench("search_spaces/quickstart.yaml", layouts=64, repeat=1)
+>>> r = screen_rate("search_spaces/quickstart.yaml", layouts=64, repeat=1)
 >>> sorted(r)
-['layouts', 'rate_generic', 'rate_reference', 'space']
+['layouts', 'rate', 'space']
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import platform
+import resource
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
+from handsearch.engine import numeric
 from handsearch.search import generate
-from handsearch.search.screen import screen
+from handsearch.search.screen import choice_arrays, screen
 from handsearch.search.space import load_space
 
-__all__ = ["add_parser", "bench", "main", "run"]
+__all__ = ["BASELINES", "add_parser", "agreement", "main", "pinocchio_rate", "run", "screen_rate"]
+
+TWO = "search_spaces/two_finger.yaml"
+THREE = "search_spaces/three_finger.yaml"
+SPACES = (TWO, "search_spaces/quickstart.yaml", THREE)
+
+#: the issue's "now" and "target" figures (rates in layouts/s, times in s, memory in MB)
+BASELINES = {
+    "three_finger_budget_layouts_per_s_per_core": (30, 3000),
+    "two_finger_layouts_per_s_per_core": (2400, 10000),
+    "enumerate_two_finger_jobs2_s": (105, 20),
+    "enumerate_three_finger_jobs2_s": (360, 30),
+    "peak_rss_mb": (24000, 1500),
+    "speedup_jobs2_over_jobs1": (None, 1.7),
+    "ratio_vs_pinocchio": (None, 10),
+}
 
 
-def bench(space: str = "search_spaces/two_finger.yaml", layouts: int = 4096, repeat: int = 3, seed: int = 0) -> dict:
-    """Best-of-``repeat`` screen rates (layouts/s, one core) on ``layouts`` unique layouts."""
+def _layouts(cat, n: int, seed: int, fingers: int | None = None) -> np.ndarray:
+    """``n`` layouts: the first unique ones (exhaustive spaces) or a seeded sample."""
+    if cat.space.sample is None:
+        rows = []
+        for row in generate.iter_layouts(cat):
+            rows.append(row)
+            if len(rows) >= n:
+                break
+        return np.array(rows)
+    groups = generate.sample_layouts(cat, n, seed)
+    return groups[fingers] if fingers in groups else max(groups.values(), key=len)
+
+
+def screen_rate(space: str, layouts: int = 4096, repeat: int = 3, seed: int = 0) -> dict:
+    """Best-of-``repeat`` screen rate (generic configurations) in layouts/s."""
     cat = generate.catalog(load_space(space))
-    rows = []
-    for row in generate.iter_layouts(cat):
-        rows.append(row)
-        if len(rows) >= layouts:
-            break
-    L = np.array(rows)
+    L = _layouts(cat, layouts, seed)
     screen(cat, L[: min(8, len(L))], seed=seed)  # warm caches (choice arrays)
-    out = {"space": space, "layouts": len(L)}
-    for name, perturb in (("rate_generic", True), ("rate_reference", False)):
-        best = np.inf
-        for _ in range(repeat):
-            t = time.perf_counter()
-            screen(cat, L, seed=seed, perturb=perturb)
-            best = min(best, time.perf_counter() - t)
-        out[name] = len(L) / best
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        screen(cat, L, seed=seed)
+        best = min(best, time.perf_counter() - t)
+    return {"space": space, "layouts": len(L), "rate": len(L) / best}
+
+
+def _joint_values(cat, ca, row, theta, scale) -> dict:
+    """Coordinate name → value (palm units) of a screened layout's joints."""
+    out = {}
+    kc = ca.kc
+    for i, c in enumerate(row):
+        names = generate.joint_names(cat, row)[i]
+        for j, nm in enumerate(names):
+            v = float(theta[i * kc + j])
+            out[nm] = v if ca.rot[c, j] else v * scale
+    return out
+
+
+def _pin_figures(ph, q, locked_idx, rtol) -> tuple[int, int, int]:
+    """(config, object, uncontrollable) DOF from Pinocchio's constraint Jacobian at ``q``."""
+    from handsearch.engine.pinocchio_bridge import constraint_jacobian, object_jacobian
+
+    C = constraint_jacobian(ph, q)
+    Jo = object_jacobian(ph, q)
+
+    def null(A):
+        _, s, Vt = np.linalg.svd(A, full_matrices=True)
+        r = int((s > rtol * max(1.0, s[0] if s.size else 0.0)).sum())
+        return Vt[r:].T
+
+    def rank(M):
+        if M.size == 0:
+            return 0
+        s = np.linalg.svd(M, compute_uv=False)
+        return int((s > rtol * max(1.0, s[0])).sum())
+
+    K = null(C)
+    S = np.zeros((len(locked_idx), C.shape[1]))
+    S[np.arange(len(locked_idx)), locked_idx] = 1.0
+    KL = null(np.vstack([C, S]))
+    return K.shape[1], rank(Jo @ K), rank(Jo @ KL)
+
+
+def pinocchio_rate(space: str = TWO, layouts: int = 200, seed: int = 0) -> dict:
+    """Per-layout Pinocchio figures at the screen's reference and generic configurations.
+
+    Returns the rate (layouts/s, model building included: what a user would write), the
+    screen's rate on the same layouts, and how many layouts both give the same figures.
+    """
+    from handsearch.engine.pinocchio_bridge import RANK_RTOL, build_pinocchio, configuration
+
+    cat = generate.catalog(load_space(space))
+    ca = choice_arrays(cat)
+    L = _layouts(cat, layouts, seed)
+    screen(cat, L[:8], seed=seed)
+    t = time.perf_counter()
+    r = screen(cat, L, seed=seed)
+    t_screen = time.perf_counter() - t
+    hands = [generate.build_hand(cat, row, actuated=r.actuated_names(cat, L, b)) for b, row in enumerate(L)]
+    agree = checked = 0
+    t = time.perf_counter()
+    for b, (row, hand) in enumerate(zip(L, hands)):
+        ph = build_pinocchio(hand)
+        locked = [ph.coordinates[a] for a in hand.actuated]
+        g = r.g[b].copy()
+        g[:3, 3] *= r.scale[b]
+        q_gen = configuration(ph, _joint_values(cat, ca, row, r.theta[b], r.scale[b]), g)
+        ref = _pin_figures(ph, ph.q0(), locked, RANK_RTOL)
+        gen = _pin_figures(ph, q_gen, locked, RANK_RTOL)
+        if r.converged[b]:
+            checked += 1
+            agree += (ref[1:] == (r.ref_object_dof[b], r.ref_uncontrollable_dof[b])
+                      and gen[1:] == (r.object_dof[b], r.uncontrollable_dof[b]))
+    t_pin = time.perf_counter() - t
+    return {"space": space, "layouts": len(L), "rate": len(L) / t_pin, "screen_rate": len(L) / t_screen,
+            "checked": checked, "agree": agree}
+
+
+def agreement(space: str, n: int, seed: int = 1) -> dict:
+    """Screen versus numeric judge DOF figures on ``n`` seeded random layouts of a space.
+
+    Compared where the screen converged and the judge reached a regular point of the
+    closure manifold (elsewhere both give upper bounds only).
+    """
+    cat = generate.catalog(load_space(space))
+    groups = generate.sample_layouts(cat, n, seed)
+    checked = agree = 0
+    bad = []
+    for L in groups.values():
+        r = screen(cat, L, seed=seed)
+        for b, row in enumerate(L):
+            hand = generate.build_hand(cat, row, actuated=r.actuated_names(cat, L, b))
+            F = numeric.figures(hand)
+            if not (r.converged[b] and any(F.regular)):
+                continue
+            checked += 1
+            if (r.object_dof[b], r.uncontrollable_dof[b]) == (F.object_dof, F.uncontrollable_dof):
+                agree += 1
+            elif len(bad) < 5:
+                bad.append(generate.layout_key(cat, row))
+    return {"space": space, "sampled": n, "checked": checked, "agree": agree, "disagreeing": bad}
+
+
+def _enumerate(space: str, jobs: int, limit: int | None) -> dict:
+    """Wall time of ``handsearch enumerate`` in a child process (its own output folder)."""
+    with tempfile.TemporaryDirectory(prefix="hs-bench-") as tmp:
+        cmd = [sys.executable, "-m", "handsearch", "enumerate", space, "--out", str(Path(tmp) / "out"),
+               "--jobs", str(jobs), "--no-progress"]
+        if limit is not None:
+            cmd += ["--limit", str(limit)]
+        t = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        wall = time.perf_counter() - t
+    return {"space": space, "jobs": jobs, "limit": limit, "wall_s": wall, "returncode": p.returncode,
+            "stderr": p.stderr.strip().splitlines()[-1:] if p.returncode else []}
+
+
+def _machine() -> str:
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}, load average {load}"
+
+
+def _peak_rss_mb() -> float:
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return max(own, kids) / 1024.0  # Linux: kilobytes
+
+
+def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
+    """Every figure of the table (see the module docstring) as one dict."""
+    n2, n3, npin = (1024, 256, 30) if quick else (4096, 2048, 200)
+    agree = (20 if quick else 2000) if agree is None else agree
+    out: dict = {"machine": _machine(), "quick": quick}
+    r2 = screen_rate(TWO, n2, 1 if quick else 3, seed)
+    r3 = screen_rate(THREE, n3, 1 if quick else 2, seed)
+    out["two_finger_layouts_per_s_per_core"] = r2["rate"]
+    out["three_finger_budget_layouts_per_s_per_core"] = r3["rate"]
+    pin = pinocchio_rate(TWO, npin, seed)
+    out["pinocchio_layouts_per_s"] = pin["rate"]
+    out["ratio_vs_pinocchio"] = r2["rate"] / pin["rate"]
+    out["pinocchio_agrees"] = pin["agree"] == pin["checked"]
+    out["pinocchio"] = pin
+    limit = 2048 if quick else None
+    e1 = _enumerate(TWO, 1, limit)
+    e2 = _enumerate(TWO, 2, limit)
+    out["enumerate_two_finger_jobs2_s"] = e2["wall_s"]
+    out["enumerate_two_finger_jobs1_s"] = e1["wall_s"]
+    out["speedup_jobs2_over_jobs1"] = e1["wall_s"] / e2["wall_s"]
+    out["enumerate_limit"] = limit
+    runs = [e1, e2]
+    if not quick:
+        e3 = _enumerate(THREE, 2, None)
+        out["enumerate_three_finger_jobs2_s"] = e3["wall_s"]
+        runs.append(e3)
+    out["enumerate_ok"] = all(e["returncode"] == 0 for e in runs)
+    ag = [agreement(s, agree, seed + 1) for s in SPACES]
+    out["agreement"] = ag
+    out["screening_agrees_with_full_engine"] = all(a["agree"] == a["checked"] for a in ag)
+    out["peak_rss_mb"] = _peak_rss_mb()
+    return out
+
+
+def _table(r: dict) -> list[str]:
+    rows = [
+        ("three-finger screen, budget actuation (layouts/s/core)", "three_finger_budget_layouts_per_s_per_core", "ge"),
+        ("two-finger screen, generic configurations (layouts/s/core)", "two_finger_layouts_per_s_per_core", "ge"),
+        ("enumerate two_finger --jobs 2 (s)", "enumerate_two_finger_jobs2_s", "le"),
+        ("enumerate three_finger (20,000 sampled), 2 cores (s)", "enumerate_three_finger_jobs2_s", "le"),
+        ("peak RSS, this run and its enumerations (MB)", "peak_rss_mb", "le"),
+        ("speed-up of --jobs 2 over --jobs 1", "speedup_jobs2_over_jobs1", "ge"),
+        ("screen vs per-layout Pinocchio, same figures (ratio)", "ratio_vs_pinocchio", "ge"),
+    ]
+    out = [f"machine: {r['machine']}",
+           f"{'figure':60s} {'measured':>10s} {'baseline':>9s} {'ratio':>8s} {'target':>8s}  met"]
+    for label, key, sense in rows:
+        now, target = BASELINES[key]
+        v = r.get(key)
+        if v is None:
+            out.append(f"{label:60s} {'not run':>10s} {now if now else '-':>9} {'':>8s} {target:>8}  -")
+            continue
+        limited = key.startswith("enumerate_") and r.get("enumerate_limit")
+        if limited:  # a --limit run is no measure of the whole enumeration
+            now = target = None
+        ratio = "" if not now else (f"{v / now:7.1f}x" if sense == "ge" else f"{now / v:7.1f}x")
+        met = "-" if target is None else ("yes" if ((v >= target) if sense == "ge" else (v <= target)) else "no")
+        out.append(f"{label:60s} {v:10.1f} {now if now else '-':>9} {ratio:>8s} {target if target else '-':>8}  {met}")
+    if r.get("enumerate_limit"):
+        out.append(f"  (enumerate rows: --limit {r['enumerate_limit']} with --quick; no baseline applies)")
+    pin = r["pinocchio"]
+    out.append(f"Pinocchio: {pin['rate']:.1f} layouts/s on {pin['layouts']} layouts of {pin['space']}; "
+               f"figures equal on {pin['agree']}/{pin['checked']} converged layouts")
+    for a in r["agreement"]:
+        out.append(f"screen = judge on {a['agree']}/{a['checked']} checked of {a['sampled']} sampled ({a['space']})"
+                   + (f"; e.g. {a['disagreeing'][0]}" if a["disagreeing"] else ""))
     return out
 
 
 def _arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("space", nargs="?", default="search_spaces/two_finger.yaml", help="design-space file")
-    p.add_argument("--layouts", type=int, default=4096, help="layouts per batch (default 4096)")
-    p.add_argument("--repeat", type=int, default=3, help="repetitions, best kept (default 3)")
+    p.add_argument("space", nargs="?", default=None,
+                   help="only the screen rate of this design-space file (default: the whole table)")
+    p.add_argument("--layouts", type=int, default=4096, help="layouts per batch with SPACE (default 4096)")
+    p.add_argument("--repeat", type=int, default=3, help="repetitions with SPACE, best kept (default 3)")
+    p.add_argument("--quick", action="store_true", help="small samples, limited enumerations (under a minute)")
+    p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    p.add_argument("--agree", type=int, default=None,
+                   help="layouts per space compared with the judge (default 2000; 40 with --quick)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the samples (default 0)")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser("bench", help="screen throughput in layouts/s per core")
+    p = subparsers.add_parser("bench", help="speed figures (screen, Pinocchio, enumerate, memory) with baselines")
     _arguments(p)
     p.set_defaults(func=run)
     return p
@@ -70,15 +315,31 @@ def run(args) -> int:
         # "per core" must mean one core: BLAS threads are fixed at import, so measure in a
         # child process whose BLAS runs single-threaded
         env = {**os.environ, **{v: "1" for v in _ONE_THREAD}}
-        cmd = [sys.executable, "-m", "handsearch.cli.bench", args.space, "--layouts", str(args.layouts),
-               "--repeat", str(args.repeat)]
+        cmd = [sys.executable, "-m", "handsearch", "bench", "--seed", str(args.seed)]
+        if args.space is not None:
+            cmd += [args.space, "--layouts", str(args.layouts), "--repeat", str(args.repeat)]
+        cmd += ["--quick"] if args.quick else []
+        cmd += ["--json"] if args.json else []
+        cmd += ["--agree", str(args.agree)] if args.agree is not None else []
         return subprocess.run(cmd, env=env, check=False).returncode
-    load_space(args.space)  # bad input: one line and exit 2, before any work
-    r = bench(args.space, args.layouts, args.repeat)
-    print(f"{r['space']}: {r['layouts']} layouts per batch, one core (BLAS single-threaded)")
-    print(f"  screen with generic-configuration walk  {r['rate_generic']:10.0f} layouts/s")
-    print(f"  screen at the reference pose only       {r['rate_reference']:10.0f} layouts/s")
-    return 0
+    if args.space is not None:
+        load_space(args.space)  # bad input: one line and exit 2, before any work
+        r = screen_rate(args.space, args.layouts, args.repeat, args.seed)
+        r["peak_rss_mb"] = _peak_rss_mb()
+        if args.json:
+            print(json.dumps(r, indent=2))
+        else:
+            print(f"{r['space']}: {r['layouts']} layouts per batch, one core (BLAS single-threaded)")
+            print(f"  screen with generic-configuration walk  {r['rate']:10.0f} layouts/s")
+            print(f"  peak RSS                                {r['peak_rss_mb']:10.0f} MB")
+        return 0
+    r = bench(args.quick, args.seed, args.agree)
+    if args.json:
+        print(json.dumps(r, indent=2, default=float))
+    else:
+        print("\n".join(_table(r)))
+    ok = r["screening_agrees_with_full_engine"] and r["pinocchio_agrees"] and r["enumerate_ok"]
+    return 0 if ok else 1
 
 
 def main(argv=None) -> int:

@@ -345,6 +345,11 @@ class ScreenResult:
     primitives: np.ndarray  #: (B, n_primitives) first-order "meets"
     #: (B,) the budget pick rests on a rank decided within ``GUARD`` of its tolerance
     ill_conditioned: np.ndarray | None = None
+    #: the generic configuration: (B, m·KC) coordinate values (lengths in units of
+    #: ``scale``), (B, 4, 4) object displacement (scaled), (B,) length scales
+    theta: np.ndarray | None = None
+    g: np.ndarray | None = None
+    scale: np.ndarray | None = None
 
     @property
     def controllable_dof(self) -> np.ndarray:
@@ -712,4 +717,5 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> 
         reference_singular=ref_sing & converged, converged=converged, dexterity=dexterity,
         n_joints=ca.n_joints[L].sum(1), n_coordinates=valid.sum((1, 2)),
         actuated=act.reshape(B, -1), primitives=prims, ill_conditioned=ill,
+        theta=theta, g=g, scale=scale,
     )
