@@ -14,6 +14,12 @@ Zero columns change no rank, so with ``ρ`` the rank (singular values above
 * configuration DOF ``= n + 6 − ρ(A)``, idle DOF ``= n − Σᵢ ρ(Jᵢ)``,
 * uncontrollable DOF: the same object-DOF formula with the actuated columns zeroed.
 
+**Budget actuation** (``actuation: {policy: budget, max: k}``) picks, per layout, the
+first subset in (size, lexicographic) order of at most ``k`` actuable coordinates with
+the fewest uncontrollable DOF -- the pick of locking every subset -- from one
+factorization of the closure's tangent space (:func:`_budget`); rows whose pick rests
+on a rank within ``GUARD`` of its tolerance are flagged ``ill_conditioned``.
+
 **Generic configurations** are reached in the batch as the numeric engine does one
 sample: a seeded random step of length ``step`` along the kernel of ``A`` (padding
 removed), projected back onto the closure manifold by batched Newton iterations
