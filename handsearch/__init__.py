@@ -129,6 +129,7 @@ def load_space(path: str | Path) -> Space:
 def enumerate_space(
     space: str | Path, out: str | Path | None = None, jobs: int = 1, top: int | None = None,
     seed: int | None = None, limit: int | None = None, progress: bool = False,
+    judge_limit: int | None = None, time_limit: float | None = None,
 ) -> RunSummary:
     """What ``handsearch enumerate`` does: every layout screened, ranked, the top judged.
 
@@ -142,4 +143,5 @@ def enumerate_space(
     """
     from handsearch.search.pipeline import enumerate_space as _enumerate
 
-    return _enumerate(space, out, jobs=jobs, top=top, seed=seed, limit=limit, progress=progress)
+    return _enumerate(space, out, jobs=jobs, top=top, seed=seed, limit=limit, progress=progress,
+                      judge_limit=judge_limit, time_limit=time_limit)

@@ -32,6 +32,10 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--top", type=int, default=None, help="layouts to analyse in full and export (default: the space's top, 20)")
     p.add_argument("--seed", type=int, default=None, help="seed of the generic-configuration steps (default: the space's)")
     p.add_argument("--limit", type=int, default=None, help="screen only the first N candidate layouts (or N samples)")
+    p.add_argument("--judge-limit", type=int, default=None, metavar="N",
+                   help="judge at most N layouts while refining the top (default: until the top is verified)")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="stop refining and analysing the top after S seconds (default: no limit)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--layout-timeout", type=float, default=pipeline.LAYOUT_TIMEOUT, metavar="S",
                    help="time limit of one layout's judge or full analysis, seconds (0: none; default 600); "
@@ -45,15 +49,27 @@ def run(args) -> int:
         raise HandsearchError(f"--jobs must be >= 1, got {args.jobs}")
     if not args.layout_timeout >= 0:
         raise HandsearchError(f"--layout-timeout must be >= 0 seconds, got {args.layout_timeout}")
+    if args.judge_limit is not None and args.judge_limit < 0:
+        raise HandsearchError(f"--judge-limit must be >= 0, got {args.judge_limit}")
+    if args.time_limit is not None and not args.time_limit >= 0:
+        raise HandsearchError(f"--time-limit must be >= 0 seconds, got {args.time_limit}")
     res = pipeline.enumerate_space(args.space, args.out, args.jobs, args.top, args.seed, args.limit,
-                          progress=not args.no_progress, chunk_size=args.chunk_size,
-                          layout_timeout=args.layout_timeout or None)
+                                   progress=not args.no_progress, chunk_size=args.chunk_size,
+                                   layout_timeout=args.layout_timeout or None,
+                                   judge_limit=args.judge_limit, time_limit=args.time_limit)
     c, t = res.counts, res.timings
+    cached = c["screened"] - c["screened_now"]
     print(f"{args.space}: {c['raw']} raw option combinations, {c['candidates']} candidates, "
-          f"{c['screened']} unique layouts screened in {t['screen_s']:.1f} s, {c['feasible']} feasible, "
-          f"top {c['full']} analysed in full ({t['full_s']:.1f} s)"
+          f"{c['screened']} unique layouts screened"
+          + (f" ({c['screened_now']} now in {t['screen_s']:.1f} s, {cached} from the checkpoint)" if cached
+             else f" in {t['screen_s']:.1f} s") + f", {c['feasible']} feasible")
+    print(f"refined: {c['finite_tested']} rows through the batched finite test ({c['finite_refuted']} overrated, "
+          f"{t['finite_s']:.1f} s), {c['judged']} judged ({t['judge_s']:.1f} s), "
+          f"top {c['top_full']} analysed in full ({t['full_s']:.1f} s)"
           + (f", {c['failed']} layout(s) failed (see manifest.json)" if c.get("failed") else ""))
-    cols = ["rank", "key", "object_dof", "controllable_dof", "uncontrollable_dof", "n_actuators", "primitives_met", "motion"]
+    if res.warning:
+        print(f"WARNING: {res.warning}")
+    cols = ["rank", "key", "verified", "object_dof", "controllable_dof", "uncontrollable_dof", "n_actuators", "primitives_met", "motion"]
     if len(res.table):
         print(res.table[cols].head(5).to_string(index=False))
     print(f"wrote {res.out}/ranked.csv, ranked.parquet, ranked.md, report.html, manifest.json, hands/")

@@ -134,16 +134,38 @@ def same_point(p, q, ref: float = 1.0) -> bool:
     return is_zero_vec(sub(p, q), ref)
 
 
+#: significant digits of a float in a printed motion: enough that ``check --motion`` of the
+#: printed text gives the same verdict (a direction off by 1e-9 moves a sample by far less
+#: than ``FINITE_TOL``); six digits would not (off by 1e-6, a finite claim reads as ``no``)
+FLOAT_DIGITS = 9
+#: exact fractions print as ``p/q`` up to this denominator; beyond it a fraction is a float
+#: written out in decimals (a generated hand file), printed as a float
+MAX_DENOMINATOR = 10**6
+
+
 def fmt_num(x) -> str:
-    """``3``, ``1/3``, ``0.25`` or a short float."""
+    """``3``, ``1/3``, ``0.25`` or a short float (``FLOAT_DIGITS`` significant digits).
+
+    A fraction with a large denominator (``0.5877852522924732`` read exactly from a file,
+    or a ratio of two such numbers) prints as the float it is, never as
+    ``5877852522924732/8090169943749473``.
+
+    >>> from fractions import Fraction as F
+    >>> fmt_num(F(3)), fmt_num(F(1, 3)), fmt_num(F("0.25")), fmt_num(-0.0)
+    ('3', '1/3', '0.25', '0')
+    >>> fmt_num(F("-0.5877852522924732") / F("0.8090169943749473")), fmt_num(2 ** 0.5)
+    ('-0.726542528', '1.41421356')
+    """
     if isinstance(x, Fraction):
         if x.denominator == 1:
             return str(x.numerator)
         f = float(x)
         if Fraction(repr(f)) == x and len(repr(f)) <= 8:
             return repr(f)
-        return f"{x.numerator}/{x.denominator}"
-    return f"{float(x) + 0.0:.6g}"  # + 0.0: no "-0"
+        if x.denominator <= MAX_DENOMINATOR:
+            return f"{x.numerator}/{x.denominator}"
+        x = f
+    return f"{float(x) + 0.0:.{FLOAT_DIGITS}g}"  # + 0.0: no "-0"
 
 
 def to_float(a) -> np.ndarray:

@@ -41,8 +41,18 @@ def _derivation_html(steps: list) -> str:
     return "<ol class='deriv'>" + "".join(items) + "</ol>"
 
 
-def write_report(df: pd.DataFrame, out: Path, title: str, counts: dict, details: list[dict]) -> None:
-    """``report.html``: summary, top table and, per top layout, drawing and analysis."""
+def _status(d: dict) -> str:
+    """A warning paragraph for a top row that is not analysed in full (empty otherwise)."""
+    if d.get("stage", "full") == "full":
+        return ""
+    why = "judged, not analysed in full" if d.get("verified") else \
+        "not verified: figures and primitives are the screen's bounds"
+    return f"<p class='warning'>stage <b>{html.escape(str(d.get('stage')))}</b>: {why}.</p>"
+
+
+def write_report(df: pd.DataFrame, out: Path, title: str, counts: dict, details: list[dict],
+                 warning: str | None = None) -> None:
+    """``report.html``: summary, the ``warning`` (if any), top table and, per top layout, drawing and analysis."""
     cols = [c for c in MD_COLUMNS if c in df.columns]
     head = "".join(f"<th>{html.escape(c)}</th>" for c in cols)
     body = []
@@ -59,7 +69,7 @@ def write_report(df: pd.DataFrame, out: Path, title: str, counts: dict, details:
         sections.append(
             f"<section><h2>#{d['rank']}: <code>{html.escape(d['key'])}</code></h2>"
             f"<img src='{html.escape(d['figure'])}' alt='layout drawing'>"
-            f"<p>object DOF {a.get('object_dof')}, uncontrollable DOF {a.get('uncontrollable_dof')} "
+            f"{_status(d)}<p>object DOF {a.get('object_dof')}, uncontrollable DOF {a.get('uncontrollable_dof')} "
             f"({html.escape(str(a.get('uncontrollable_motion', '')))}), idle DOF {a.get('idle_dof')}, "
             f"CGK mobility {a.get('cgk_mobility')}, reference singular {a.get('reference_singular')}, "
             f"dexterity {d.get('dexterity')}</p>"
@@ -74,14 +84,15 @@ def write_report(df: pd.DataFrame, out: Path, title: str, counts: dict, details:
         f"{counts.get('unique')} unique layouts; {counts.get('screened')} screened, "
         f"{counts.get('feasible')} feasible, {counts.get('full')} fully analysed."
     )
+    warn = f"<p class='warning'><b>Warning:</b> {html.escape(warning)}.</p>" if warning else ""
     doc = f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{html.escape(title)}</title>
 <style>body{{font-family:sans-serif;max-width:1500px;margin:auto;padding:0 1em}}
 table{{border-collapse:collapse;font-size:12px}} .wide{{overflow-x:auto}}
 td,th{{border:1px solid #ccc;padding:2px 5px;white-space:nowrap}} section{{border-top:1px solid #999;margin-top:1em}}
 code{{font-size:12px}} .deriv{{font-size:12px}} pre{{background:#f6f6f6;padding:4px;overflow-x:auto}}
-.rule{{color:#666}}</style></head><body>
-<h1>{html.escape(title)}</h1><p>{summary}</p>
+.rule{{color:#666}} .warning{{background:#fff3cd;border:1px solid #e0b000;padding:4px}}</style></head><body>
+<h1>{html.escape(title)}</h1><p>{summary}</p>{warn}
 <div class="wide"><table><tr>{head}</tr>{''.join(body)}</table></div>
 {''.join(sections)}
 </body></html>

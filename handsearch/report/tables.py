@@ -25,7 +25,7 @@ __all__ = ["MD_COLUMNS", "MD_ROWS", "format_cell", "write_hands", "write_manifes
 
 MD_ROWS = 30
 MD_COLUMNS = (
-    "rank", "key", "object_dof", "controllable_dof", "uncontrollable_dof", "idle_dof",
+    "rank", "key", "verified", "object_dof", "controllable_dof", "uncontrollable_dof", "idle_dof",
     "n_joints", "n_actuators", "primitives_met", "primitives", "reference_singular",
     "dexterity", "motion", "feasible",
 )
@@ -50,9 +50,13 @@ def _md_cell(v) -> str:
     return format_cell(v).replace("|", "\\|")
 
 
-def write_markdown(df: pd.DataFrame, out: Path, title: str, counts: dict, rows: int = MD_ROWS) -> None:
+def write_markdown(df: pd.DataFrame, out: Path, title: str, counts: dict, rows: int = MD_ROWS,
+                   warning: str | None = None) -> None:
+    """``ranked.md``: counts, the ``warning`` (if any) and the first ``rows`` rows."""
     cols = [c for c in MD_COLUMNS if c in df.columns]
     lines = [f"# {title}", ""]
+    if warning:
+        lines += [f"> **Warning:** {warning}.", ""]
     lines.append(
         f"{counts.get('raw', '?')} raw option combinations, {counts.get('candidates', '?')} candidate layouts, "
         f"{counts.get('unique', '?')} unique after palm symmetries; {counts.get('screened', len(df))} screened, "

@@ -9,14 +9,23 @@ Stages:
    finished chunk is written to ``OUT/checkpoint/chunk-NNNNNN.parquet`` (atomically), so
    a killed run started again skips the chunks it has and gives the same table.
 2. **rank** -- feasible first, then the space's ``rank_by``, then the key.
-3. **judge** -- layouts in the top ``--top`` get the numeric judge (generic figures and
-   finite primitive checks, ``stage = 'verified'``), the table is re-ranked, and layouts
-   entering the top are judged too, until the top is stable or ``MAX_FULL_FACTOR · top``
-   layouts have been judged (cached in ``OUT/checkpoint/verify/``; ``manifest.json`` says
-   ``top_stable``).  The screen's primitives are first-order tests, an upper bound of the
-   finite ones, so a layout only moves down when judged: the loop converges to the true top.
-   The final top then gets :func:`handsearch.analysis.analyze.analyze` (composition, verdict,
-   derivation; ``stage = 'full'``, cached in ``OUT/checkpoint/full/``).
+3. **refine** -- the shown top is made the verified top, by construction.  The screen's
+   primitives are first-order tests, an upper bound of the finite ones; the rows are
+   re-ranked after each step of this loop until the first ``--top`` rows are all judged:
+
+   * while the top holds rows with screen primitives, the first untested screen rows in
+     rank order (``FINITE_BATCH`` rows, doubling up to ``FINITE_BATCH_MAX``) get the
+     batched finite test (:mod:`handsearch.search.finite`), which clears first-order false
+     positives in bulk (``stage = 'finite-screen'``);
+   * then the unjudged rows of the top get the numeric judge (generic figures and finite
+     primitive checks, ``stage = 'verified'``; cached in ``OUT/checkpoint/verify/``).
+
+   A row only moves down when tested or judged, and each pass tests or judges at least one
+   row, so the loop ends with ``top_stable: true`` unless ``judge_limit`` or
+   ``time_limit`` stops it (``stopped_by``; every output warns, and the ``verified``
+   column marks the judged rows).  The verified rows of the final top then get
+   :func:`handsearch.analysis.analyze.analyze` (composition, verdict, derivation;
+   ``stage = 'full'``, cached in ``OUT/checkpoint/full/``): only rows that end in the top.
 4. **export** -- :mod:`handsearch.report`.
 
 Spaces with ``sample: N`` are sampled instead (N seeded random layouts, deduped by key).
@@ -36,12 +45,14 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from handsearch.core.files import atomic_parquet, atomic_write, ensure_dir
 from handsearch.errors import LayoutTimeout
 from handsearch.report import drawings, html, tables
 from handsearch.search import generate, score
+from handsearch.search.finite import finite_refuted
 from handsearch.search.screen import screen
 from handsearch.search.space import Space, load_space
 
@@ -49,8 +60,10 @@ __all__ = ["CHUNK", "RunSummary", "enumerate_space"]
 
 log = logging.getLogger(__name__)
 CHUNK = 2048  #: default chunk size (candidate layouts per screened batch)
-MAX_FULL_FACTOR = 25  #: at most MAX_FULL_FACTOR·top layouts (and at least 100) are judged
 LAYOUT_TIMEOUT = 600.0  #: default time limit (s) of one layout's judge or full analysis
+FINITE_BATCH = 1024  #: rows of the first batch of the batched finite test (then doubling)
+FINITE_BATCH_MAX = 16384  #: rows of a batch of the batched finite test, at most
+WINDOW = 65536  #: rows re-ranked while refining (the window grows when the top reaches its end)
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,10 +72,12 @@ class RunSummary:
     counts: dict
     timings: dict
     table: pd.DataFrame
+    warning: str | None = None  #: set when the shown top is not all verified and analysed
 
     def to_dict(self) -> dict:
-        """The run's folder, counts and timings (the table is :attr:`table`)."""
-        return {"out": str(self.out), "counts": dict(self.counts), "timings": dict(self.timings)}
+        """The run's folder, counts, timings and warning (the table is :attr:`table`)."""
+        return {"out": str(self.out), "counts": dict(self.counts), "timings": dict(self.timings),
+                "warning": self.warning}
 
 
 # ------------------------------------------------------------------------- workers
@@ -131,6 +146,11 @@ def _full_task(task) -> tuple[str, dict]:
         reason = " ".join(f"{type(exc).__name__}: {exc}".split())
         log.warning("layout %s failed: %s", key, reason)
         return key, {"stage": "failed", "failure": reason, "motion_verdict": "failed"}
+
+
+def _finite_task(task) -> np.ndarray:
+    L, seed, mask = task
+    return finite_refuted(_CAT, L, seed=seed, mask=mask)
 
 
 # -------------------------------------------------------------------------- helpers
@@ -202,9 +222,11 @@ def _prepare_checkpoint(ck: Path, meta: dict) -> None:
     atomic_write(mpath, json.dumps(meta, indent=2, sort_keys=True))
 
 
-def _pool(jobs: int, space: Space, timeout: float | None = LAYOUT_TIMEOUT):
+def _pool(jobs: int, space: Space, cat: generate.Catalog, timeout: float | None = LAYOUT_TIMEOUT):
+    global _CAT, _TIMEOUT
     if jobs <= 1:
-        _init(space, timeout)
+        # the catalog built already (building it again costs seconds on large spaces)
+        _CAT, _TIMEOUT = cat, timeout
         return None
     return ProcessPoolExecutor(max_workers=jobs, initializer=_init, initargs=(space, timeout))
 
@@ -217,23 +239,189 @@ def _map(pool, fn, tasks):
         yield from pool.map(fn, tasks, chunksize=1)
 
 
-def _apply_full(df: pd.DataFrame, full: dict[str, dict]) -> pd.DataFrame:
-    if not full:
-        return df
-    df = df.copy()
-    idx = {k: i for i, k in enumerate(df["key"])}
-    for key, vals in full.items():
-        i = idx.get(key)
-        if i is None:
-            continue
-        for col, v in vals.items():
-            if col in df.columns:
-                df.iat[i, df.columns.get_loc(col)] = v
-    return df
-
-
 def _full_path(ck: Path, key: str, stage: str = "full") -> Path:
     return ck / stage / (hashlib.sha1(key.encode()).hexdigest() + ".json")
+
+
+# ----------------------------------------------------------------------- refinement
+class _Refiner:
+    """Stage 3 of the module docstring: rank, clear in bulk, judge in rank order, analyse the top.
+
+    Holds the run's screen table and updates it in place as rows are tested (the batched
+    finite test), judged (:func:`score.full_scores`, cached in ``checkpoint/verify/``) and
+    analysed in full (``checkpoint/full/``).  Every decision depends only on the rows, the
+    seed and the limits, never on ``jobs`` (a time limit makes a run depend on the clock).
+    """
+
+    def __init__(self, space: Space, cat, df: pd.DataFrame, ck: Path, pool, jobs: int, seed: int, top: int,
+                 progress: bool, judge_limit: int | None, time_limit: float | None) -> None:
+        self.space, self.cat, self.ck, self.pool, self.jobs, self.seed, self.top = space, cat, ck, pool, jobs, seed, top
+        self.base = df.reset_index(drop=True).copy()
+        self.pos = {k: i for i, k in enumerate(self.base["key"])}
+        self.judge_limit, self.time_limit = judge_limit, time_limit
+        self.judged: dict[str, dict] = {}
+        self.final: dict[str, dict] = {}
+        self.stopped: str | None = None
+        self.finite_tested = self.finite_refuted = 0
+        self.timings = {"finite_s": 0.0, "judge_s": 0.0, "full_s": 0.0}
+        self.progress = progress
+        self.t0 = time.perf_counter()
+        # the screen's order, once; refinement re-ranks only a window at its front
+        self.order = pd.Index(self.base["key"]).get_indexer(self.rank_all()["key"])
+        self.w = min(max(WINDOW, 64 * top), len(self.order))
+        for stage in ("verify", "full"):
+            (ck / stage).mkdir(exist_ok=True)
+
+    # -- pieces
+    def rank_all(self) -> pd.DataFrame:
+        return score.rank(self.base, self.space.rank_by, self.space.constraints)
+
+    def rank(self) -> pd.DataFrame:
+        """The window ranked (the first ``W`` rows of the screen's order, tested or judged since).
+
+        Rows outside it are untouched screen rows in the screen's order, so the first of
+        them bounds them all; the window grows while that row would enter the top.
+        """
+        while True:
+            win = self.base.iloc[self.order[: self.w]]
+            ranked = score.rank(win, self.space.rank_by, self.space.constraints)
+            if self.w >= len(self.order):
+                return ranked
+            edge = pd.concat([ranked.head(self.top).drop(columns=["rank", "feasible", "violations"]),
+                              self.base.iloc[self.order[self.w : self.w + 1]]])
+            first_out = self.base.iloc[self.order[self.w]]["key"]
+            if first_out not in set(score.rank(edge, self.space.rank_by, self.space.constraints)["key"].head(self.top)):
+                return ranked
+            self.w = min(2 * self.w, len(self.order))
+
+    def out_of_time(self) -> bool:
+        return self.time_limit is not None and time.perf_counter() - self.t0 > self.time_limit
+
+    def finite(self, ranked: pd.DataFrame, n: int) -> None:
+        """The batched finite test on the first ``n`` untested screen rows in rank order."""
+        t = time.perf_counter()
+        cand = ranked[(ranked["stage"] == "screen") & (ranked["primitives_met"] > 0)].head(n)
+        cols = [f"p_{p.name}" for p in self.space.primitives]
+        for m, grp in cand.groupby("n_fingers", sort=True):
+            pos = np.array([self.pos[k] for k in grp["key"]])
+            L = np.array([[int(c) for c in str(x).split()] for x in grp["choices"]], dtype=np.int64)
+            mask = grp[cols].to_numpy(bool)
+            parts = [p for p in np.array_split(np.arange(len(L)), max(1, self.jobs)) if len(p)]
+            res = list(_map(self.pool, _finite_task, [(L[p], self.seed, mask[p]) for p in parts]))
+            refuted = np.concatenate(res) if res else np.zeros(mask.shape, bool)
+            score.apply_refuted(self.base, pos, refuted, self.space)
+            self.finite_tested += len(pos)
+            self.finite_refuted += int(refuted.any(1).sum())
+        log.info("batched finite test: %d rows (%d with a primitive refuted so far)", len(cand), self.finite_refuted)
+        self.timings["finite_s"] += time.perf_counter() - t
+
+    def judge(self, keys: list[str], stage: str, store: dict, bar) -> None:
+        """The judge (``verify``) or the full analysis (``full``) of ``keys``, cached; applied to the table."""
+        t = time.perf_counter()
+        fresh = []
+        for k in keys:
+            p = _full_path(self.ck, k, stage)
+            if p.exists():
+                store[k] = json.loads(p.read_text())
+                bar.update(1)
+            else:
+                fresh.append(k)
+        tasks = [(k, self.base.iloc[self.pos[k]].to_dict(), self.seed, stage == "full") for k in fresh]
+        for k, vals in _map(self.pool, _full_task, tasks):
+            atomic_write(_full_path(self.ck, k, stage), json.dumps(vals, sort_keys=True, default=str))
+            store[k] = json.loads(_full_path(self.ck, k, stage).read_text())
+            bar.update(1)
+        loc = {c: self.base.columns.get_loc(c) for c in self.base.columns}
+        for k in keys:  # in place: the table may have millions of rows
+            for c, v in store[k].items():
+                if c in loc:
+                    self.base.iat[self.pos[k], loc[c]] = v
+        self.timings["full_s" if stage == "full" else "judge_s"] += time.perf_counter() - t
+
+    # -- the loop
+    def run(self) -> pd.DataFrame:
+        from tqdm import tqdm
+
+        top, ranked = self.top, self.rank()
+        bar = tqdm(total=min(top, len(ranked)), unit="layout", file=sys.stderr, disable=not self.progress,
+                   desc=f"verify top {self.space.name}", dynamic_ncols=True)
+        nb = FINITE_BATCH
+        while True:
+            head = ranked.head(top)
+            untested = (head["stage"] == "screen") & (head["primitives_met"] > 0)
+            need = [k for k in head["key"] if k not in self.judged]
+            if not need:
+                break
+            if self.out_of_time():
+                self.stopped = f"--time-limit {self.time_limit:g}"
+                break
+            if untested.any():
+                # clear first-order false positives in bulk before judging one by one
+                self.finite(ranked, max(nb, top))
+                nb = min(2 * nb, FINITE_BATCH_MAX)
+            elif self.judge_limit is not None and len(self.judged) >= self.judge_limit:
+                self.stopped = f"--judge-limit {self.judge_limit}"
+                break
+            else:
+                if self.judge_limit is not None:
+                    need = need[: self.judge_limit - len(self.judged)]
+                bar.total = max(bar.total, len(self.judged) + len(need))
+                log.info("judging %d layout(s) entering the top %d (%d judged so far)", len(need), top, len(self.judged))
+                self.judge(need, "verify", self.judged, bar)
+            ranked = self.rank()
+        bar.set_description(f"full analysis {self.space.name}")
+        keys = [k for k in ranked.head(top)["key"] if k in self.judged and self.judged[k].get("stage") != "failed"]
+        bar.reset(total=len(keys))
+        step = max(1, self.jobs)
+        for i in range(0, len(keys), step):
+            if self.out_of_time():
+                self.stopped = self.stopped or f"--time-limit {self.time_limit:g}"
+                break
+            self.judge(keys[i : i + step], "full", self.final, bar)
+        bar.close()
+        before = list(ranked.head(top)["key"])
+        ranked = self.rank_all()
+        if list(ranked.head(top)["key"]) != before:  # the full stage repeats the judge's figures
+            log.warning("the full analysis changed the order of the top %d (it should repeat the judge's figures)", top)
+        return ranked
+
+    def counts(self, ranked: pd.DataFrame) -> dict:
+        head = ranked.head(self.top)
+        failed = head["stage"] == "failed"
+        return {
+            "finite_tested": self.finite_tested,
+            "finite_refuted": self.finite_refuted,
+            "judged": len(self.judged),
+            "top_verified": int(head["verified"].astype(bool).sum()),
+            "top_full": int((head["stage"] == "full").sum()),
+            "top_failed": int(failed.sum()),
+            "top_stable": bool((head["verified"].astype(bool) | failed).all()),
+            "stopped_by": self.stopped,
+        }
+
+
+def top_warning(counts: dict, top: int) -> str | None:
+    """The warning every output carries when the shown top is not the verified top, else ``None``.
+
+    Examples
+    --------
+    >>> top_warning({"top_stable": True, "top_full": 5, "top_verified": 5}, 5) is None
+    True
+    >>> top_warning({"top_stable": False, "top_verified": 3, "top_full": 3, "stopped_by": "--judge-limit 40"}, 5)
+    "stopped by --judge-limit 40: only 3 of the top 5 rows are verified (column 'verified'); the others carry screen bounds and may rank too high"
+    """
+    n = min(top, counts["screened"]) if "screened" in counts else top
+    bad = counts.get("top_failed", 0)
+    if counts.get("top_stable") and counts.get("top_full", n) + bad >= n and not bad:
+        return None
+    why = f"stopped by {counts['stopped_by']}: " if counts.get("stopped_by") else ""
+    fail = f"; {bad} of them failed their analysis (stage 'failed', manifest.json lists why)" if bad else ""
+    if not counts.get("top_stable"):
+        return (f"{why}only {counts.get('top_verified')} of the top {n} rows are verified (column 'verified'); "
+                f"the others carry screen bounds and may rank too high{fail}")
+    if bad and counts.get("top_full", n) + bad >= n:
+        return f"{bad} of the top {n} rows failed their analysis (stage 'failed', manifest.json lists why)"
+    return f"{why}only {counts.get('top_full')} of the top {n} rows are analysed in full (column 'stage'){fail}"
 
 
 # ------------------------------------------------------------------------------ run
@@ -248,8 +436,15 @@ def enumerate_space(
     chunk_size: int = CHUNK,
     report: bool = True,
     layout_timeout: float | None = LAYOUT_TIMEOUT,
+    judge_limit: int | None = None,
+    time_limit: float | None = None,
 ) -> RunSummary:
-    """Run the whole pipeline (see the module docstring); returns the ranked table."""
+    """Run the whole pipeline (see the module docstring); returns the ranked table.
+
+    ``judge_limit`` (layouts judged at most) and ``time_limit`` (seconds of refinement and
+    full analysis, checked between batches) stop the refinement early: the counts then say
+    ``top_stable: false`` and ``stopped_by``, and every output warns.
+    """
     t0 = time.perf_counter()
     space = load_space(space_path)
     seed = space.seed if seed is None else seed
@@ -270,12 +465,14 @@ def enumerate_space(
     bar = tqdm(total=total, initial=sum(_task_size(t) for t in tasks if t[1] in done), unit="layout",
                file=sys.stderr, disable=not progress, desc=f"screen {space.name}", dynamic_ncols=True)
     t1 = time.perf_counter()
-    pool = _pool(jobs, space, layout_timeout)
+    pool = _pool(jobs, space, cat, layout_timeout)
     sizes = {t[1]: _task_size(t) for t in tasks}
+    screened_now = 0
     try:
         for index, df in _map(pool, _screen_task, todo):
             path = ck / f"chunk-{index:06d}.parquet"
             atomic_parquet(df, path)
+            screened_now += len(df)
             bar.update(sizes[index])
         bar.close()
         t_screen = time.perf_counter() - t1
@@ -285,55 +482,9 @@ def enumerate_space(
         df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(score.COLUMNS))
         if space.sample is not None:
             df = df.drop_duplicates("key", keep="first").reset_index(drop=True)
-        ranked = score.rank(df, space.rank_by, space.constraints)
-
-        # the judge on layouts entering the top, until the top is stable; then the full
-        # analysis (composition, verdict, derivation) of the final top
         t2 = time.perf_counter()
-        judged: dict[str, dict] = {}
-        for stage in ("verify", "full"):
-            (ck / stage).mkdir(exist_ok=True)
-        budget = max(100, MAX_FULL_FACTOR * top)
-        fbar = tqdm(total=min(top, len(ranked)), unit="layout", file=sys.stderr, disable=not progress,
-                    desc=f"verify top {space.name}", dynamic_ncols=True)
-
-        def judge(keys, stage, store):
-            fresh = []
-            for k in keys:
-                p = _full_path(ck, k, stage)
-                if p.exists():
-                    store[k] = json.loads(p.read_text())
-                    fbar.update(1)
-                else:
-                    fresh.append(k)
-            rows = {k: ranked.loc[ranked["key"] == k].iloc[0].to_dict() for k in fresh}
-            for k, vals in _map(pool, _full_task, [(k, rows[k], seed, stage == "full") for k in fresh]):
-                atomic_write(_full_path(ck, k, stage), json.dumps(vals, sort_keys=True, default=str))
-                store[k] = json.loads(_full_path(ck, k, stage).read_text())
-                fbar.update(1)
-
-        def rerank(store):
-            cols = {k: {c: v for c, v in d.items() if c not in ("analysis", "primitive_results")}
-                    for k, d in store.items()}
-            return score.rank(_apply_full(ranked.drop(columns=["rank", "feasible", "violations"]), cols),
-                              space.rank_by, space.constraints)
-
-        while True:
-            need = [k for k in ranked.head(top)["key"] if k not in judged][: max(0, budget - len(judged))]
-            if not need:
-                break
-            fbar.total = max(fbar.total, len(judged) + len(need))
-            log.info("judging %d layout(s) entering the top %d (%d judged so far)", len(need), top, len(judged))
-            judge(need, "verify", judged)
-            ranked = rerank(judged)
-        stable = all(k in judged for k in ranked.head(top)["key"])
-        final: dict[str, dict] = {}
-        fbar.set_description(f"full analysis {space.name}")
-        fbar.reset(total=min(top, len(ranked)))
-        judge(list(ranked.head(top)["key"]), "full", final)
-        full = {**judged, **final}
-        ranked = rerank(full)
-        fbar.close()
+        ref = _Refiner(space, cat, df, ck, pool, jobs, seed, top, progress, judge_limit, time_limit)
+        ranked = ref.run()
         t_full = time.perf_counter() - t2
     finally:
         if pool is not None:
@@ -344,21 +495,23 @@ def enumerate_space(
     counts = {
         "raw": cat.raw, "candidates": int(sum(cat.segment_sizes)), "streamed": total,
         "unique": len(ranked) if limit is None and space.sample is None else None,
-        "screened": len(ranked), "feasible": int(ranked["feasible"].sum()) if len(ranked) else 0,
+        "screened": len(ranked), "screened_now": screened_now,
+        "streamed_now": int(sum(sizes[t[1]] for t in todo)),
+        "feasible": int(ranked["feasible"].sum()) if len(ranked) else 0,
         "full": int((ranked["stage"] == "full").sum()) if len(ranked) else 0,
         "reference_singular": int(ranked["reference_singular"].sum()) if len(ranked) else 0,
         "not_converged": int((~ranked["converged"].astype(bool)).sum()) if len(ranked) else 0,
-        "judged": len(judged),
-        "top_stable": bool(stable),
-        "failed": sum(1 for d in full.values() if d.get("stage") == "failed"),
+        **ref.counts(ranked),
     }
+    full = {**ref.judged, **ref.final}
     failed = [{"key": k, "failure": d.get("failure", "")} for k, d in sorted(full.items()) if d.get("stage") == "failed"]
-    if not counts["top_stable"]:
-        log.warning("the top %d is not stable after %d judged layouts: rows with stage 'screen' "
-                    "in it carry screen figures (first-order primitives)", top, max(100, MAX_FULL_FACTOR * top))
+    counts["failed"] = len(failed)
+    warning = top_warning(counts, top)
+    if warning:  # the CLI prints it (RunSummary.warning); every output file carries it
+        log.info("%s", warning)
     title = f"handsearch enumerate {space.name}"
     tables.write_tables(ranked, out)
-    tables.write_markdown(ranked, out, title, counts)
+    tables.write_markdown(ranked, out, title, counts, warning=warning)
     details = []
     hands = []
     for _, r in ranked.head(top).iterrows():
@@ -372,22 +525,27 @@ def enumerate_space(
         fig = f"figures/rank-{rk:04d}.png"
         if report:
             drawings.draw_hand(hand, out / fig, f"#{rk} {r['key']}")
-        d = dict(full.get(r["key"], {}))
-        d.update(rank=rk, key=r["key"], figure=fig, hand=f"hands/rank-{rk:04d}.yaml", dexterity=r["dexterity"])
+        d = dict(ref.final.get(r["key"]) or ref.judged.get(r["key"]) or {})
+        d.update(rank=rk, key=r["key"], figure=fig, hand=f"hands/rank-{rk:04d}.yaml", dexterity=r["dexterity"],
+                 stage=r["stage"], verified=bool(r["verified"]))
         details.append(d)
     tables.write_hands(hands, out)
     if report:
-        html.write_report(ranked, out, title, counts, details)
+        html.write_report(ranked, out, title, counts, details, warning=warning)
     t_export = time.perf_counter() - t3
-    timings = {"catalog_s": round(t_cat, 3), "screen_s": round(t_screen, 3), "full_s": round(t_full, 3),
+    timings = {"catalog_s": round(t_cat, 3), "screen_s": round(t_screen, 3),
+               "screen_rate_per_core": round(screened_now / max(t_screen, 1e-9) / jobs) if screened_now else None,
+               **{k: round(v, 3) for k, v in ref.timings.items()}, "refine_s": round(t_full, 3),
                "export_s": round(t_export, 3), "total_s": round(time.perf_counter() - t0, 3)}
     manifest = {
         "space": str(space_path), "space_name": space.name, "space_sha256": space.digest, "seed": seed,
-        "top": top, "limit": limit, "jobs": jobs, "chunk_size": chunk_size, "mode": "sample" if space.sample else "exhaustive",
+        "top": top, "limit": limit, "judge_limit": judge_limit, "time_limit": time_limit, "jobs": jobs, "chunk_size": chunk_size, "mode": "sample" if space.sample else "exhaustive",
         "symmetries": [s.name for s in cat.symmetries], "counts": counts, "timings": timings,
         "versions": _versions(), "columns": list(ranked.columns),
         "rank_by": [str(k) for k in space.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "layout_timeout_s": layout_timeout, "failed": failed,
     }
+    if warning:
+        manifest["warning"] = warning
     tables.write_manifest(out, manifest)
-    return RunSummary(out, counts, timings, ranked)
+    return RunSummary(out, counts, timings, ranked, warning)

@@ -31,6 +31,8 @@ from handsearch.search.space import Constraints, RankKey, Space
 
 __all__ = [
     "COLUMNS",
+    "STAGES",
+    "apply_refuted",
     "feasibility",
     "full_scores",
     "rank",
@@ -40,7 +42,7 @@ __all__ = [
 
 #: column order of ranked tables (p_<primitive> columns follow ``primitives``)
 COLUMNS = (
-    "rank", "key", "feasible", "violations", "stage",
+    "rank", "key", "feasible", "violations", "stage", "verified",
     "object_dof", "controllable_dof", "uncontrollable_dof", "idle_dof", "cgk_mobility",
     "n_fingers", "n_joints", "n_actuators", "primitives_met", "primitives", "required_missing",
     "reference_singular", "dexterity",
@@ -49,6 +51,8 @@ COLUMNS = (
     "topologies", "actuated", "choices",
 )
 DEX_DIGITS = 6
+#: a row's ``stage``, least to most checked (``results/README.md``)
+STAGES = ("screen", "finite-screen", "verified", "full")
 
 
 def round_sig(x: np.ndarray, digits: int = DEX_DIGITS) -> np.ndarray:
@@ -77,6 +81,7 @@ def screen_table(cat: Catalog, L: np.ndarray, res: ScreenResult) -> pd.DataFrame
     df = pd.DataFrame({
         "key": keys,
         "stage": "screen",
+        "verified": False,
         "object_dof": res.object_dof.astype(int),
         "controllable_dof": res.controllable_dof.astype(int),
         "uncontrollable_dof": res.uncontrollable_dof.astype(int),
@@ -104,6 +109,40 @@ def screen_table(cat: Catalog, L: np.ndarray, res: ScreenResult) -> pd.DataFrame
     for k, n in enumerate(names):
         df[f"p_{n}"] = pm[:, k].astype(bool)
     return df
+
+
+def apply_refuted(df: pd.DataFrame, rows: np.ndarray, refuted: np.ndarray, space: Space) -> None:
+    """Clear the primitives the batched finite test refuted, in place (``stage = 'finite-screen'``).
+
+    ``rows`` are positions in ``df`` (screen rows), ``refuted`` their ``(len(rows),
+    n_primitives)`` answer of :func:`handsearch.search.finite.finite_refuted`.  The
+    primitive columns (``p_*``, ``primitives``, ``primitives_met``, ``required_missing``) are
+    recomputed; the figures stay the screen's.
+
+    Examples
+    --------
+    >>> from handsearch.search.space import loads
+    >>> sp = loads("{name: s, fingers: 1, finger: {topologies: [R], axes: [z]}, primitives: [twist, lift]}")
+    >>> df = pd.DataFrame({"stage": ["screen"], "p_twist": [True], "p_lift": [True], "primitives": ["twist;lift"],
+    ...                    "primitives_met": [2], "required_missing": [""]})
+    >>> apply_refuted(df, np.array([0]), np.array([[False, True]]), sp)
+    >>> df.loc[0, "stage"], df.loc[0, "primitives"], int(df.loc[0, "primitives_met"])
+    ('finite-screen', 'twist', 1)
+    """
+    names = [p.name for p in space.primitives]
+    if not len(rows):
+        return
+    cols = [f"p_{n}" for n in names]
+    pm = df[cols].to_numpy(bool)[rows] & ~np.asarray(refuted, bool)
+    req = space.constraints.required_primitives
+    text = [";".join(n for n, on in zip(names, r) if on) for r in pm]
+    idx = df.index[rows]
+    for n, c in enumerate(cols):
+        df.loc[idx, c] = pm[:, n]
+    df.loc[idx, "primitives"] = text
+    df.loc[idx, "primitives_met"] = pm.sum(1).astype(int)
+    df.loc[idx, "required_missing"] = [";".join(r for r in req if r not in set(t.split(";"))) for t in text]
+    df.loc[idx, "stage"] = "finite-screen"
 
 
 def feasibility(df: pd.DataFrame, c: Constraints) -> tuple[pd.Series, pd.Series]:
@@ -168,6 +207,7 @@ def full_scores(cat: Catalog, row: pd.Series, seed: int = 0, analyse: bool = Tru
     g, ref = fig.generic, fig.reference
     out = {
         "stage": "full" if analyse else "verified",
+        "verified": True,
         "object_dof": int(g.object_dof),
         "uncontrollable_dof": int(g.uncontrollable_dof),
         "controllable_dof": int(g.object_dof - g.uncontrollable_dof),

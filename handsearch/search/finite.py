@@ -1,0 +1,193 @@
+"""Batched finite test of the target primitives: clear first-order false positives in bulk.
+
+The screen (:mod:`handsearch.search.screen`) says a layout meets a primitive ``P`` when the
+tangent of ``P`` lies in every limb's twist span at the reference -- a first-order test,
+an upper bound of the finite one the judge applies
+(:func:`handsearch.search.primitives.meets`, via :func:`handsearch.engine.check.contained_in_motion`).
+Many layouts pass it and fail the finite test (their limbs follow ``P`` only to first
+order), and the judge costs about a second per layout, so :func:`finite_refuted` runs
+the finite test's core on many layouts in a few numpy calls:
+
+* the judge's own samples: elements ``p = Π exp(t·c_i ξ_i)`` of every primitive for the
+  ``DIRECTIONS`` directions ``c`` that :func:`handsearch.engine.check.contained_in_motion`
+  draws from the seed (the same for every layout, so a row's answer never depends on the
+  batch it is in), at its largest sample size ``t`` (:func:`handsearch.engine.check.adapted_scales`,
+  shrunk for badly conditioned layouts as there);
+* every limb's local inverse kinematics ``Π exp(ξ_j θ_j) = p`` from the reference, by the
+  judge's Levenberg--Marquardt iteration, batched (:func:`solve_limbs`).
+
+A primitive is **refuted** when some sample's residual exceeds ``REFUTE_FACTOR`` times
+the judge's zero threshold at that size: the judge computes the same residual for the same
+sample and so cannot call the containment ``finite``.  Residuals below that are left to the
+judge, so the test only ever lowers the screen's bound where the judge would too:
+refuted ⊆ not met.  ``tests/test_finite.py`` checks this against
+:func:`handsearch.engine.check.contained_in_motion` layout by layout.
+
+Examples
+--------
+>>> from handsearch.search.space import loads
+>>> from handsearch.search import generate
+>>> sp = loads('''
+... name: s
+... fingers: 2
+... palm: {bases: {pattern: opposed, radius: 30}}
+... finger: {topologies: [RR], axes: [tangential], length: 40, contact: {radius: 15, height: 60}}
+... primitives: [writing, lift, twist]
+... ''')
+>>> cat = generate.catalog(sp)
+>>> L = generate.chunk_layouts(cat, generate.chunks(cat)[0])
+>>> finite_refuted(cat, L).tolist()   # the paper's 2F-2RR: {G(y)}·{R(C1, c1c2)}
+[[True, False, True]]
+
+``writing`` ``{G(z)}`` and ``twist`` ``{R(O, z)}`` are not in its motion (refuted);
+``lift`` ``{T(z)}`` is, finitely (not refuted: the judge confirms it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from handsearch.core.batched import adjoint_apply_batch, exp6_batch, inv_batch, log6_batch
+from handsearch.core.tolerances import RANK_TOL
+from handsearch.engine import check
+from handsearch.search.generate import Catalog
+from handsearch.search.screen import _scale, choice_arrays
+
+__all__ = ["DIRECTIONS", "REFUTE_FACTOR", "finite_refuted", "solve_limbs"]
+
+DIRECTIONS = 4  #: sample directions per primitive, as check.contained_in_motion
+REFUTE_FACTOR = 100  #: a residual this many times the judge's zero threshold refutes
+ITERS = 200  #: iterations at most, as numeric.solve_limb
+
+
+def _scaled_basis(b: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Primitive generators ``(n, 6)`` palm units → ``(B, n, 6)`` scaled as :func:`handsearch.engine.numeric._scaled`."""
+    out = np.broadcast_to(b, (len(scale),) + b.shape).copy()
+    if not len(b):
+        return out
+    rot = np.linalg.norm(b[:, :3], axis=1) > 1e-12
+    nv = np.linalg.norm(b[:, 3:], axis=1)
+    out[:, rot, 3:] /= scale[:, None, None]
+    out[:, ~rot, 3:] /= np.where(nv[~rot] > 0, nv[~rot], 1.0)[None, :, None]
+    return out
+
+
+def _fk(tw: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Stacked products of exponentials: twists ``(..., k, 6)``, θ ``(..., k)``."""
+    E = exp6_batch(tw * theta[..., None])
+    g = E[..., 0, :, :]
+    for j in range(1, tw.shape[-2]):
+        g = g @ E[..., j, :, :]
+    return g
+
+
+def _jacobian(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Spatial Jacobians ``(N, 6, k)`` and end displacements of stacked limbs ``(N, k, 6)``."""
+    N, k, _ = tw.shape
+    g = np.broadcast_to(np.eye(4), (N, 4, 4)).copy()
+    J = np.empty((N, 6, k))
+    E = exp6_batch(tw * theta[..., None])
+    for j in range(k):
+        J[:, :, j] = adjoint_apply_batch(g, tw[:, j])
+        g = g @ E[:, j]
+    return J, g
+
+
+def solve_limbs(tw: np.ndarray, target: np.ndarray, iters: int = ITERS) -> np.ndarray:
+    """Residuals of stacked local inverse kinematics ``Π exp(ξ_j θ_j) = g`` from ``θ = 0``.
+
+    ``tw`` ``(N, k, 6)`` scaled twists (zero rows are padding), ``target`` ``(N, 4, 4)``;
+    the Levenberg--Marquardt iteration of :func:`handsearch.engine.numeric.solve_limb` (same damping, same
+    stopping rules, same iteration cap), one problem per row of the stack, so the
+    residuals are the judge's.  Returns ``|log(F(θ) g⁻¹)|`` per problem (scaled units).
+    """
+    N, k, _ = tw.shape
+    ginv = inv_batch(target)
+    theta = np.zeros((N, k))
+    lam = np.full(N, 1e-6)
+    J, gi = _jacobian(tw, theta)
+    r = log6_batch(gi @ ginv)
+    cost = (r * r).sum(-1)
+    eye = np.eye(k)
+    live = np.ones(N, bool)
+    for _ in range(iters):
+        live &= (cost >= 1e-28) & (lam <= 1e8)
+        act = np.flatnonzero(live)
+        if not len(act):
+            break
+        Ja, ra = J[act], r[act]
+        Jt = np.swapaxes(Ja, 1, 2)
+        H = Jt @ Ja
+        gv = (Jt @ ra[..., None])[..., 0]
+        d = -np.linalg.solve(H + lam[act, None, None] * (eye + H * eye), gv[..., None])[..., 0]
+        J2, g2 = _jacobian(tw[act], theta[act] + d)
+        r2 = log6_batch(g2 @ ginv[act])
+        c2 = (r2 * r2).sum(-1)
+        ok = c2 < cost[act]
+        acc = act[ok]
+        theta[acc] += d[ok]
+        J[acc], r[acc], cost[acc] = J2[ok], r2[ok], c2[ok]
+        lam[acc] = np.maximum(lam[acc] / 10, 1e-12)
+        lam[act[~ok]] *= 10
+        live[acc[np.linalg.norm(d[ok], axis=1) < 1e-15]] = False
+    return np.sqrt(cost)
+
+
+def _conditioning(tw: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Per row: smallest ``σ_min/σ_max`` of the limbs' Jacobians at the reference (:func:`check.conditioning`)."""
+    s = np.linalg.svd(tw * valid[..., None], compute_uv=False)  # (B, m, min(kc, 6))
+    live = s > RANK_TOL * np.maximum(1.0, s[..., :1])
+    smin = np.where(live, s, np.inf).min(-1)
+    ratio = np.where(live.any(-1), smin / np.maximum(s[..., 0], 1e-300), 1.0)
+    return ratio.min(-1)
+
+
+def finite_refuted(
+    cat: Catalog, L: np.ndarray, seed: int = 0, mask: np.ndarray | None = None, directions: int = DIRECTIONS
+) -> np.ndarray:
+    """``(B, n_primitives)``: finite containment of each target primitive refuted (module docstring).
+
+    ``L`` ``(B, m)`` are layouts (choice numbers) of ``cat``; ``seed`` the judge's seed (the
+    samples are the judge's); ``mask`` ``(B, n_primitives)`` the pairs to test (default
+    all; the screen's first-order ``primitives`` is the useful one: the others are not met
+    anyway).  Rows are independent of each other (a row's answer does not depend on the
+    batch).  ``False`` means "not refuted", not "met": the judge decides those.
+    """
+    L = np.asarray(L, dtype=np.int64)
+    ca = choice_arrays(cat)
+    npr = len(ca.prim_basis)
+    B = len(L)
+    out = np.zeros((B, npr), bool)
+    if B == 0 or npr == 0:
+        return out
+    m, kc = L.shape[1], ca.kc
+    O = np.array([float(x) for x in cat.space.reference])
+    scale = _scale(ca, L, O)
+    tw = ca.tw[L].copy()
+    rot = ca.rot[L]
+    tw[..., 3:] = np.where(rot[..., None], tw[..., 3:] / scale[:, None, None, None], tw[..., 3:])
+    valid = ca.valid[L]
+    tw *= valid[..., None]
+    t0 = check.SCALES[0] * np.clip(3.0 * _conditioning(tw, valid), check.MIN_FACTOR, 1.0)
+    tol = REFUTE_FACTOR * np.array([check._tol(t) for t in t0])
+    todo = np.ones((B, npr), bool) if mask is None else np.asarray(mask, bool)
+    for k, basis in enumerate(ca.prim_basis):
+        rows = np.flatnonzero(todo[:, k])
+        n = len(basis)
+        if n == 0 or not len(rows):
+            continue
+        # the judge's sample directions (check.contained_in_motion draws them so)
+        rng = np.random.default_rng(seed)
+        dirs = [rng.standard_normal(n) for _ in range(directions)]
+        P = _scaled_basis(basis, scale[rows])  # (b, n, 6)
+        cand = np.arange(len(rows))
+        for c in dirs:
+            if not len(cand):
+                break
+            c = c / np.linalg.norm(c)
+            g = _fk(P[cand], t0[rows[cand], None] * c)  # (b, 4, 4)
+            res = solve_limbs(tw[rows[cand]].reshape(-1, kc, 6), np.repeat(g, m, axis=0)).reshape(len(cand), m).max(1)
+            hit = res > tol[rows[cand]]
+            out[rows[cand[hit]], k] = True
+            cand = cand[~hit]
+    return out
