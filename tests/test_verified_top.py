@@ -135,3 +135,13 @@ def test_small_window_gives_the_same_top(run, space_file, tmp_path, monkeypatch)
     cols = ["key", "stage", "primitives", "object_dof", "uncontrollable_dof", "motion"]
     assert small.table.head(TOP)[cols].equals(run.table.head(TOP)[cols])
     assert small.counts["top_stable"]
+
+
+def test_time_limit_stops_and_says_so(tmp_path):
+    run = pipeline.enumerate_space("search_spaces/quickstart.yaml", tmp_path, top=3, time_limit=0,
+                                   progress=False, report=False)
+    c = run.counts
+    assert c["stopped_by"] == "--time-limit 0" and not c["top_stable"] and c["judged"] == 0
+    assert "--time-limit 0" in run.warning and not run.table.head(3)["verified"].any()
+    assert "--time-limit 0" in (tmp_path / "ranked.md").read_text()
+    assert json.loads((tmp_path / "manifest.json").read_text())["counts"]["top_full"] == 0
