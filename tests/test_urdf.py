@@ -515,7 +515,7 @@ def test_check_of_a_claim_with_every_linkage_locked(capsys):
 @pytest.mark.parametrize(("stem", "motion", "verdict"), [
     ("franka-hand", "{R(C1, c1c2)}", "finite"),
     ("robotiq-2f85-like", "{R(C1, c1c2)}", "finite"),
-    ("barrett-like", "{R((0, 0, 156.667), x)}", "first-order"),
+    ("barrett-like", "{R((0, 0, 156.666667), x)}", "first-order"),
 ])
 def test_coupled_library_motions_as_the_readme_says(stem, motion, verdict):
     res = analyze(load_hand(REAL / f"{stem}.yaml"))

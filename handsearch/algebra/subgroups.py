@@ -35,6 +35,7 @@ from fractions import Fraction
 import numpy as np
 
 from handsearch.core import geom, screws
+from handsearch.core.tolerances import GEOM_TOL
 
 __all__ = [
     "S2",
@@ -92,11 +93,20 @@ _AXIS_NAMES = {(1, 0, 0): "x", (0, 1, 0): "y", (0, 0, 1): "z"}
 
 
 def axis_label(d) -> str:
-    """``x``, ``y``, ``z`` for coordinate directions (either sense), else the vector."""
+    """``x``, ``y``, ``z`` for coordinate directions (either sense), else the vector.
+
+    Float components below ``GEOM_TOL`` of the largest print as ``0`` (round-off, not
+    geometry: ``1e-56`` would not even parse back).
+
+    >>> axis_label((0.7071067811865475, 0.7071067811865475, 1.4e-56))
+    '(1, 1, 0)'
+    """
     c = geom.canonical_direction(d)
     for k, name in _AXIS_NAMES.items():
         if geom.parallel(c, k):
             return name
+    big = max(abs(float(x)) for x in c)
+    c = tuple(0 if isinstance(x, float) and abs(x) < GEOM_TOL * big else x for x in c)
     return "(" + ", ".join(geom.fmt_num(x) for x in c) + ")"
 
 
