@@ -2,8 +2,7 @@
 
 import numpy as np
 
-from handsearch.engine import check, numeric
-from handsearch.model.handfile import load_hand
+from handsearch.engine import check
 from handsearch.search import finite, generate
 from handsearch.search import primitives as prim
 from handsearch.search.screen import screen
@@ -50,14 +49,3 @@ def test_rows_do_not_depend_on_the_batch():
     whole = finite.finite_refuted(cat, L)
     parts = np.concatenate([finite.finite_refuted(cat, L[:7]), finite.finite_refuted(cat, L[7:])])
     assert (whole == parts).all() and whole.any()
-
-
-def test_solve_limbs_matches_the_judge_solver():
-    hand = load_hand("search_spaces/hands/2F-2RR.yaml")
-    model = numeric.build(hand)
-    rng = np.random.default_rng(0)
-    for tw in model.limbs:
-        xi = rng.standard_normal(len(tw)) * 0.02
-        g = numeric.fk(tw, xi)
-        r = finite.solve_limbs(tw[None], g[None])[0]
-        assert r < 1e-12 and abs(r - numeric.solve_limb(tw, g)[1]) < 1e-12

@@ -14,7 +14,7 @@ the finite test's core on many layouts in a few numpy calls:
   batch it is in), at its largest sample size ``t`` (:func:`handsearch.engine.check.adapted_scales`,
   shrunk for badly conditioned layouts as there);
 * every limb's local inverse kinematics ``Π exp(ξ_j θ_j) = p`` from the reference, by the
-  judge's Levenberg--Marquardt iteration, batched (:func:`solve_limbs`).
+  judge's own batched Levenberg--Marquardt solver (:func:`handsearch.engine.numeric.solve_limbs`).
 
 A primitive is **refuted** when some sample's residual exceeds ``REFUTE_FACTOR`` times
 the judge's zero threshold at that size: the judge computes the same residual for the same
@@ -47,17 +47,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from handsearch.core.batched import adjoint_apply_batch, exp6_batch, inv_batch, log6_batch
+from handsearch.core.batched import exp6_batch
 from handsearch.core.tolerances import RANK_TOL
-from handsearch.engine import check
+from handsearch.engine import check, numeric
 from handsearch.search.generate import Catalog
 from handsearch.search.screen import _scale, choice_arrays
 
-__all__ = ["DIRECTIONS", "REFUTE_FACTOR", "finite_refuted", "solve_limbs"]
+__all__ = ["DIRECTIONS", "REFUTE_FACTOR", "finite_refuted"]
 
 DIRECTIONS = 4  #: sample directions per primitive, as check.contained_in_motion
 REFUTE_FACTOR = 100  #: a residual this many times the judge's zero threshold refutes
-ITERS = 200  #: iterations at most, as numeric.solve_limb
 
 
 def _scaled_basis(b: np.ndarray, scale: np.ndarray) -> np.ndarray:
@@ -79,58 +78,6 @@ def _fk(tw: np.ndarray, theta: np.ndarray) -> np.ndarray:
     for j in range(1, tw.shape[-2]):
         g = g @ E[..., j, :, :]
     return g
-
-
-def _jacobian(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Spatial Jacobians ``(N, 6, k)`` and end displacements of stacked limbs ``(N, k, 6)``."""
-    N, k, _ = tw.shape
-    g = np.broadcast_to(np.eye(4), (N, 4, 4)).copy()
-    J = np.empty((N, 6, k))
-    E = exp6_batch(tw * theta[..., None])
-    for j in range(k):
-        J[:, :, j] = adjoint_apply_batch(g, tw[:, j])
-        g = g @ E[:, j]
-    return J, g
-
-
-def solve_limbs(tw: np.ndarray, target: np.ndarray, iters: int = ITERS) -> np.ndarray:
-    """Residuals of stacked local inverse kinematics ``Π exp(ξ_j θ_j) = g`` from ``θ = 0``.
-
-    ``tw`` ``(N, k, 6)`` scaled twists (zero rows are padding), ``target`` ``(N, 4, 4)``;
-    the Levenberg--Marquardt iteration of :func:`handsearch.engine.numeric.solve_limb` (same damping, same
-    stopping rules, same iteration cap), one problem per row of the stack, so the
-    residuals are the judge's.  Returns ``|log(F(θ) g⁻¹)|`` per problem (scaled units).
-    """
-    N, k, _ = tw.shape
-    ginv = inv_batch(target)
-    theta = np.zeros((N, k))
-    lam = np.full(N, 1e-6)
-    J, gi = _jacobian(tw, theta)
-    r = log6_batch(gi @ ginv)
-    cost = (r * r).sum(-1)
-    eye = np.eye(k)
-    live = np.ones(N, bool)
-    for _ in range(iters):
-        live &= (cost >= 1e-28) & (lam <= 1e8)
-        act = np.flatnonzero(live)
-        if not len(act):
-            break
-        Ja, ra = J[act], r[act]
-        Jt = np.swapaxes(Ja, 1, 2)
-        H = Jt @ Ja
-        gv = (Jt @ ra[..., None])[..., 0]
-        d = -np.linalg.solve(H + lam[act, None, None] * (eye + H * eye), gv[..., None])[..., 0]
-        J2, g2 = _jacobian(tw[act], theta[act] + d)
-        r2 = log6_batch(g2 @ ginv[act])
-        c2 = (r2 * r2).sum(-1)
-        ok = c2 < cost[act]
-        acc = act[ok]
-        theta[acc] += d[ok]
-        J[acc], r[acc], cost[acc] = J2[ok], r2[ok], c2[ok]
-        lam[acc] = np.maximum(lam[acc] / 10, 1e-12)
-        lam[act[~ok]] *= 10
-        live[acc[np.linalg.norm(d[ok], axis=1) < 1e-15]] = False
-    return np.sqrt(cost)
 
 
 def _conditioning(tw: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -186,7 +133,8 @@ def finite_refuted(
                 break
             c = c / np.linalg.norm(c)
             g = _fk(P[cand], t0[rows[cand], None] * c)  # (b, 4, 4)
-            res = solve_limbs(tw[rows[cand]].reshape(-1, kc, 6), np.repeat(g, m, axis=0)).reshape(len(cand), m).max(1)
+            res = numeric.solve_limbs(tw[rows[cand]].reshape(-1, kc, 6), np.repeat(g, m, axis=0))[1]
+            res = res.reshape(len(cand), m).max(1)
             hit = res > tol[rows[cand]]
             out[rows[cand[hit]], k] = True
             cand = cand[~hit]
