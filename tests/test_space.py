@@ -25,8 +25,10 @@ def test_shipped_spaces_load():
     names = {p.stem for p in Path("search_spaces").glob("*.yaml")}
     assert {"quickstart", "two_finger", "three_finger", "paper_2F-2RR", "paper_3F-3RR", "paper_3F-2UR1RR"} <= names
     for p in Path("search_spaces").glob("*.yaml"):
-        sp = load_space(p)
+        sp = load_space(p, search=True)
         assert sp.name and sp.rank_by
+    with pytest.raises(SpecError, match="handsearch search"):  # continuous: not for enumerate
+        load_space("search_spaces/three_finger_continuous.yaml")
 
 
 def test_patterns():

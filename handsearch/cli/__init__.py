@@ -1,4 +1,4 @@
-"""Command line: ``handsearch analyze | actuators | check | enumerate | bench``.
+"""Command line: ``handsearch analyze | actuators | check | enumerate | search | report | bench``.
 
 Layer 7, the command line: ``handsearch COMMAND``; ``main(argv) -> int``.  May import
 every layer; nothing imports it.
@@ -22,8 +22,9 @@ import argparse
 import sys
 
 from handsearch import __version__
-from handsearch.cli import bench, hand, urdf
+from handsearch.cli import bench, bench_search, hand, urdf
 from handsearch.cli import enumerate as enumerate_cmd
+from handsearch.cli import search as search_cmd
 from handsearch.cli.runner import run_guarded
 
 __all__ = ["build_parser", "main"]
@@ -39,8 +40,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     hand.add_parsers(sub)
     enumerate_cmd.add_parser(sub)
+    search_cmd.add_parser(sub)
     bench.add_parser(sub)
     urdf.add_parser(sub)
+    bench_search.add_parser(sub)
     return p
 
 

@@ -71,10 +71,12 @@ __all__ = [
     "Constraints",
     "FingerOptions",
     "PrimitiveSpec",
+    "Range",
     "RankKey",
     "Space",
     "load_space",
     "loads",
+    "search_only_keys",
     "space_from_mapping",
 ]
 
@@ -95,9 +97,9 @@ SCORE_COLUMNS = (
 RELATIONAL_AXES = {"normal": "n", "radial": "r", "tangential": "t", "parallel": "p"}
 _TOP_KEYS = {
     "name", "description", "units", "fingers", "palm", "finger", "object", "actuation",
-    "primitives", "constraints", "rank_by", "top", "seed", "sample",
+    "primitives", "constraints", "rank_by", "top", "seed", "sample", "objectives",
 }
-_FINGER_KEYS = {"topologies", "axes", "axes_by_joint", "length", "contact", "pitch", "base"}
+_FINGER_KEYS = {"topologies", "axes", "axes_by_joint", "length", "contact", "pitch", "base", "tilt"}
 _DEFAULT_RANK = (
     "-primitives_met", "-controllable_dof", "uncontrollable_dof", "n_actuators",
     "n_joints", "-dexterity",
@@ -109,6 +111,30 @@ MAX_GRID = 1000  #: most values a ``{min, max, num}`` range may generate
 
 
 # ---------------------------------------------------------------------------- values
+@dataclass(frozen=True, slots=True)
+class Range:
+    """A numeric search parameter ``{min, max}``: continuous, or on a grid of ``step``.
+
+    ``enumerate`` needs discrete values (``num`` or ``step``); ``search`` draws a
+    continuous range as a float and a stepped one as an ordered integer or float.
+    """
+
+    low: Num
+    high: Num
+    step: Num | None = None
+
+    @property
+    def discrete(self) -> bool:
+        return self.step is not None
+
+    def values(self) -> tuple[Num, ...]:
+        """The grid ``low, low + step, ... <= high`` (a continuous range: ``(low,)``)."""
+        if self.step is None:
+            return (self.low,)
+        n = int((Fraction(self.high) - Fraction(self.low)) / Fraction(self.step) + Fraction(1, 10**9))
+        return tuple(self.low + self.step * i for i in range(n + 1))
+
+
 @dataclass(frozen=True, slots=True)
 class AxisOption:
     """One allowed axis word: a fixed palm direction or a relation (``n r t p``)."""
@@ -130,6 +156,12 @@ class FingerOptions:
     contact_height: Num
     pitch: Num = Fraction(10)
     slot_axes: tuple[tuple[AxisOption, ...], ...] | None = None  #: per axis slot (``axes_by_joint``)
+    #: search parameters: ``length``, ``contact.height``, ``contact.radius``, ``tilt`` (degrees)
+    ranges: tuple[tuple[str, Range], ...] = ()
+
+    def range(self, name: str) -> Range | None:
+        """The :class:`Range` of a search parameter, or None when it is fixed or a list."""
+        return dict(self.ranges).get(name)
 
     def slot_options(self, topology: str) -> list[tuple[AxisOption, ...]]:
         """Allowed axis words of each axis slot of a chain (U: two slots, S: none)."""
@@ -212,6 +244,12 @@ class Space:
     sample: int | None = None
     description: str = ""
     digest: str = ""  #: sha256 of the file's text (checkpoints refuse another space)
+    #: ``search`` objectives (``-col`` maximised); empty: one score from ``rank_by``
+    objectives: tuple[RankKey, ...] = ()
+    #: search parameters of the base pattern: ``radius`` and ``offset`` (degrees)
+    palm_ranges: tuple[tuple[str, Range], ...] = ()
+    base_angles: tuple[Num, ...] = ()  #: degrees of a pattern's bases (before ``offset``)
+    base_height: Num = Fraction(0)
 
     def options_at(self, base: int) -> FingerOptions:
         return self.finger_options[base if self.fixed_slots else 0]
@@ -263,8 +301,21 @@ def _counts(v: Any, src: str) -> tuple[int, ...]:
     raise SpecError(src, "fingers", f"{rule}, got {show(v)}")
 
 
-def _bases(v: Any, src: str, key: str) -> tuple[Vec, ...]:
+def base_points(angles: tuple[Num, ...], radius: Num, height: Num, offset: Num = 0) -> tuple[Vec, ...]:
+    """Base points of a pattern: ``radius`` at ``angles + offset`` degrees, at ``height``."""
+    out = []
+    for ang in angles:
+        c, s = _cos_sin(ang + offset if offset else ang)
+        out.append((radius * c, radius * s, height))
+    return tuple(out)
+
+
+def _bases(v: Any, src: str, key: str) -> tuple[tuple[Vec, ...], tuple, tuple, Num]:
+    """Base points, palm search ranges, pattern angles and height."""
     d = check_keys(v, {"pattern", "radius", "count", "angles", "offset", "points", "height"}, src, key)
+    pranges: list[tuple[str, Range]] = []
+    angles: list[Num] = []
+    h: Num = Fraction(0)
     if "points" in d:
         if "pattern" in d:
             raise SpecError(src, key, "give either points or a pattern, not both")
@@ -276,8 +327,17 @@ def _bases(v: Any, src: str, key: str) -> tuple[Vec, ...]:
         if "pattern" not in d:
             raise SpecError(src, key, "needs points or a pattern (opposed, circle)")
         pat = d["pattern"]
-        r = _positive(d.get("radius", 30), src, f"{key}.radius")
+        if isinstance(d.get("radius"), dict):
+            vals, rr = _range(d["radius"], src, f"{key}.radius")
+            if rr is None:
+                raise SpecError(src, f"{key}.radius", "must be a number, {min, max} or {min, max, step}, not num")
+            pranges.append(("radius", rr))
+            r = vals[0]
+        else:
+            r = _positive(d.get("radius", 30), src, f"{key}.radius")
         h = parse_number(d.get("height", 0), src, f"{key}.height")
+        if isinstance(d.get("offset"), dict) and not (pat == "circle" and "count" in d and "angles" not in d):
+            raise SpecError(src, f"{key}.offset", "a range of offsets needs the circle pattern with count")
         if pat == "opposed":
             angles: list[Num] = [Fraction(0), Fraction(180)]
         elif pat == "circle":
@@ -288,22 +348,25 @@ def _bases(v: Any, src: str, key: str) -> tuple[Vec, ...]:
                 angles = [parse_number(x, src, f"{key}.angles[{i}]") for i, x in enumerate(a)]
             elif "count" in d:
                 n = _int(d["count"], src, f"{key}.count", 1, MAX_BASES)
-                off = parse_number(d.get("offset", 0), src, f"{key}.offset")
+                if isinstance(d.get("offset"), dict):
+                    _, ro = _range(d["offset"], src, f"{key}.offset", positive=False)
+                    if ro is None:
+                        raise SpecError(src, f"{key}.offset", "must be a number of degrees, {min, max} or {min, max, step}, not num")
+                    pranges.append(("offset", ro))
+                    off = Fraction(0)
+                else:
+                    off = parse_number(d.get("offset", 0), src, f"{key}.offset")
                 angles = [off + Fraction(360, n) * i for i in range(n)]
             else:
                 raise SpecError(src, key, "a circle pattern needs count or angles")
         else:
             raise SpecError(src, f"{key}.pattern", f"must be opposed or circle, got {show(pat)}")
-        out = []
-        for ang in angles:
-            c, s = _cos_sin(ang)
-            out.append((r * c, r * s, h))
-        out = tuple(out)
+        out = base_points(tuple(angles), r, h)
     for i, p in enumerate(out):
         for j in range(i):
             if all(abs(float(a) - float(b)) < GEOM_TOL for a, b in zip(p, out[j])):
                 raise SpecError(src, key, f"base points must be distinct, got {p} twice (entries {j} and {i})")
-    return out
+    return out, tuple(pranges), tuple(angles), h
 
 
 def _axis_option(v: Any, src: str, key: str) -> AxisOption:
@@ -321,24 +384,38 @@ def _axis_option(v: Any, src: str, key: str) -> AxisOption:
     return AxisOption("[" + ",".join(str(c) for c in vec) + "]", "fixed", vec)
 
 
-def _lengths(v: Any, src: str, key: str) -> tuple[Num, ...]:
-    if isinstance(v, dict):
-        check_keys(v, {"min", "max", "num"}, src, key, {"min", "max", "num"})
-        lo = _positive(v["min"], src, f"{key}.min")
-        hi = _positive(v["max"], src, f"{key}.max")
+def _range(v: dict, src: str, key: str, positive: bool = True) -> tuple[tuple[Num, ...], Range | None]:
+    """``{min, max}`` (continuous), ``{min, max, step}`` or ``{min, max, num}`` (a grid)."""
+    check_keys(v, {"min", "max", "num", "step"}, src, key, {"min", "max"})
+    num = _positive if positive else (lambda x, s, k: parse_number(x, s, k))
+    lo = num(v["min"], src, f"{key}.min")
+    hi = num(v["max"], src, f"{key}.max")
+    if hi < lo:
+        raise SpecError(src, key, f"min <= max must hold, got min {show(v['min'])}, max {show(v['max'])}")
+    if "num" in v and "step" in v:
+        raise SpecError(src, key, "give num or step, not both")
+    if "num" in v:
         n = _int(v["num"], src, f"{key}.num", 1, MAX_GRID)
-        if hi < lo:
-            raise SpecError(src, key, f"min <= max must hold, got min {lo}, max {hi}")
         if n == 1:
-            return (lo,)
-        return tuple(lo + (hi - lo) * Fraction(i, n - 1) for i in range(n))
+            return (lo,), None
+        return tuple(lo + (hi - lo) * Fraction(i, n - 1) for i in range(n)), None
+    if "step" in v:
+        st = _positive(v["step"], src, f"{key}.step")
+        r = Range(lo, hi, st)
+        return r.values(), r
+    return (lo,), Range(lo, hi)
+
+
+def _lengths(v: Any, src: str, key: str) -> tuple[tuple[Num, ...], Range | None]:
+    if isinstance(v, dict):
+        return _range(v, src, key)
     vals = v if isinstance(v, list) else [v]
     if not vals:
         raise SpecError(src, key, "must be a number, a list of numbers or {min, max, num}, got []")
     out = tuple(_positive(x, src, f"{key}[{i}]" if isinstance(v, list) else key) for i, x in enumerate(vals))
     if len(set(out)) != len(out):
         raise SpecError(src, key, f"must not repeat a length, got {show(v)}")
-    return out
+    return out, None
 
 
 def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
@@ -383,8 +460,26 @@ def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
             n = sum({"U": 2, "S": 0}.get(c, 1) for c in t)
             if n != len(slot_axes):
                 raise SpecError(src, f"{key}.axes_by_joint", f"must have one entry per axis slot of every topology ({t} has {n}), got {len(slot_axes)}")
-    lengths = _lengths(d.get("length", 40), src, f"{key}.length")
+    lengths, length_range = _lengths(d.get("length", 40), src, f"{key}.length")
+    ranges: list[tuple[str, Range]] = [("length", length_range)] if length_range else []
     c = check_keys(d.get("contact", {}), {"type", "radius", "height"}, src, f"{key}.contact")
+    for name in ("radius", "height"):
+        if isinstance(c.get(name), dict):
+            vals, r = _range(c[name], src, f"{key}.contact.{name}")
+            if r is None and len(vals) > 1:
+                raise SpecError(src, f"{key}.contact.{name}", "a grid (num) of contact positions is not supported; "
+                                "give {min, max} or {min, max, step} and run handsearch search")
+            c = {**c, name: c[name]["min"]}
+            if r is not None:
+                ranges.append((f"contact.{name}", r))
+    if "tilt" in d:
+        t = d["tilt"]
+        if not isinstance(t, dict):
+            raise SpecError(src, f"{key}.tilt", f"must be a range of degrees {{min, max}} (or {{min, max, step}}), got {show(t)}")
+        vals, r = _range(t, src, f"{key}.tilt", positive=False)
+        if r is None:
+            raise SpecError(src, f"{key}.tilt", "must be {min, max} or {min, max, step} (degrees), not num")
+        ranges.append(("tilt", r))
     ct_raw = c.get("type", "point")
     ct_list = ct_raw if isinstance(ct_raw, list) else [ct_raw]
     cts = []
@@ -398,11 +493,15 @@ def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
     pitch = parse_number(d.get("pitch", 10), src, f"{key}.pitch")
     if pitch == 0:
         raise SpecError(src, f"{key}.pitch", "must be non-zero (a helical pair of pitch 0 is type R)")
-    if any(float(L) >= float(height) for L in lengths):
+    rd = dict(ranges)
+    top_len = rd["length"].high if "length" in rd else max(lengths)
+    low_height = rd["contact.height"].low if "contact.height" in rd else height
+    if any(float(L) >= float(low_height) for L in lengths) or float(top_len) >= float(low_height):
         raise SpecError(
-            src, f"{key}.length", f"every finger length must be below the contact height {height}, got {[str(x) for x in lengths]}"
+            src, f"{key}.length", f"every finger length must be below the contact height {height}, "
+            f"got {[str(x) for x in lengths] if 'length' not in rd else 'max ' + str(top_len)}"
         )
-    return FingerOptions(tuple(seen), axes, lengths, tuple(cts), radius, height, pitch, slot_axes)
+    return FingerOptions(tuple(seen), axes, lengths, tuple(cts), radius, height, pitch, slot_axes, tuple(ranges))
 
 
 def _actuation(v: Any, src: str) -> Actuation:
@@ -487,6 +586,24 @@ def _rank_by(v: Any, src: str) -> tuple[RankKey, ...]:
     return tuple(out)
 
 
+def _objectives(v: Any, src: str) -> tuple[RankKey, ...]:
+    if v is None or v == "rank_by":
+        return ()
+    vals = v if isinstance(v, list) else [v]
+    if not vals:
+        raise SpecError(src, "objectives", "must be rank_by or a non-empty list of columns ('-col' to maximise), got []")
+    out = []
+    for i, c in enumerate(vals):
+        if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS:
+            raise SpecError(src, f"objectives[{i}]" if isinstance(v, list) else "objectives",
+                            f"unknown objective: must be rank_by or a column of {', '.join(SCORE_COLUMNS)} "
+                            f"(prefix '-' to maximise), got {show(c)}")
+        out.append(RankKey(c.lstrip("-"), c.startswith("-")))
+    if len({k.column for k in out}) != len(out):
+        raise SpecError(src, "objectives", f"must not repeat a column, got {show(v)}")
+    return tuple(out)
+
+
 # ---------------------------------------------------------------------------- loader
 def space_from_mapping(data: dict[str, Any], source: str, default_name: str = "space", digest: str = "") -> Space:
     """Validate a parsed design-space mapping and build the :class:`Space`."""
@@ -515,12 +632,13 @@ def space_from_mapping(data: dict[str, Any], source: str, default_name: str = "s
                     raise SpecError(src, f"fingers[{i}].base", f"must differ from fingers[{j}].base, got {show([str(c) for c in p])}")
         counts, fixed = (len(bases),), True
         bases_t, opts_t = tuple(bases), tuple(opts)
+        palm_ranges, base_angles, base_height = (), (), Fraction(0)
     else:
         counts = _counts(fingers, src)
         if "finger" not in data:
             raise SpecError(src, "finger", "is required (the options every finger draws from)")
         palm = check_keys(data.get("palm", {"bases": {"pattern": "circle", "radius": 30, "count": max(counts)}}), {"bases"}, src, "palm", {"bases"})
-        bases_t = _bases(palm["bases"], src, "palm.bases")
+        bases_t, palm_ranges, base_angles, base_height = _bases(palm["bases"], src, "palm.bases")
         if max(counts) > len(bases_t):
             raise SpecError(src, "fingers", f"at most {len(bases_t)} fingers fit the {len(bases_t)} bases of palm.bases, got {max(counts)}")
         opts_t = (_finger(data["finger"], src, "finger", allow_base=False),)
@@ -531,6 +649,7 @@ def space_from_mapping(data: dict[str, Any], source: str, default_name: str = "s
     prims = _primitives(data.get("primitives"), src)
     cons = _constraints(data.get("constraints"), src, {p.name for p in prims})
     rank = _rank_by(data.get("rank_by"), src)
+    objectives = _objectives(data.get("objectives"), src)
     top = _int(data.get("top", 20), src, "top", 0)
     seed = _int(data.get("seed", 0), src, "seed", 0)
     sample = data.get("sample")
@@ -543,20 +662,48 @@ def space_from_mapping(data: dict[str, Any], source: str, default_name: str = "s
         name=name.strip(), source=src, units=units, finger_counts=counts, bases=bases_t,
         finger_options=opts_t, fixed_slots=fixed, reference=reference, actuation=actuation,
         primitives=prims, constraints=cons, rank_by=rank, top=top, seed=seed, sample=sample,
-        description=desc.strip(), digest=digest,
+        description=desc.strip(), digest=digest, objectives=objectives, palm_ranges=palm_ranges,
+        base_angles=base_angles, base_height=base_height,
     )
 
 
-def load_space(path: str | Path) -> Space:
-    """Load and validate a design-space file (``.yaml``, ``.yml`` or ``.toml``)."""
+def search_only_keys(space: Space) -> list[str]:
+    """Key paths of the parameters only ``search`` can draw (continuous ranges, tilts,
+    contact and base ranges); empty for a space ``enumerate`` can list."""
+    out = [f"palm.bases.{n}" for n, _ in space.palm_ranges]
+    for i, fo in enumerate(space.finger_options):
+        k = f"fingers[{i}]" if space.fixed_slots else "finger"
+        for n, r in fo.ranges:
+            if n != "length" or not r.discrete:
+                out.append(f"{k}.{n}")
+    return out
+
+
+def _require_discrete(space: Space) -> Space:
+    keys = search_only_keys(space)
+    if keys:
+        raise SpecError(space.source, keys[0], "is a search parameter (a continuous range, a tilt, a contact "
+                        f"or base range): run `handsearch search {space.source}`, or give a list or "
+                        "{min, max, num} to enumerate it")
+    return space
+
+
+def load_space(path: str | Path, search: bool = False) -> Space:
+    """Load and validate a design-space file (``.yaml``, ``.yml`` or ``.toml``).
+
+    Without ``search``, a space with search-only parameters (see :func:`search_only_keys`)
+    is refused with a one-line error that says to run ``handsearch search``.
+    """
     p = Path(path)
     text = read_text(p, str(path))
     data = parse_text(text, str(path), toml=p.suffix.lower() == ".toml")
     digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
-    return space_from_mapping(data, str(path), default_name=p.stem, digest=digest)
+    sp = space_from_mapping(data, str(path), default_name=p.stem, digest=digest)
+    return sp if search else _require_discrete(sp)
 
 
-def loads(text: str, source: str = "<string>", toml: bool = False) -> Space:
-    """Load a design space from text (YAML unless ``toml``)."""
+def loads(text: str, source: str = "<string>", toml: bool = False, search: bool = False) -> Space:
+    """Load a design space from text (YAML unless ``toml``); ``search`` as :func:`load_space`."""
     digest = hashlib.sha256(text.encode()).hexdigest()
-    return space_from_mapping(parse_text(text, source, toml=toml), source, "space", digest)
+    sp = space_from_mapping(parse_text(text, source, toml=toml), source, "space", digest)
+    return sp if search else _require_discrete(sp)

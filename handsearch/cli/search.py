@@ -1,0 +1,109 @@
+"""``handsearch search SPACE`` and ``handsearch report RUN`` (argparse front ends).
+
+The work is done by :func:`handsearch.search.optimise.search` and
+:func:`handsearch.search.outputs.rebuild`; this module parses options and prints summaries.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+from handsearch.errors import HandsearchError
+
+__all__ = ["add_parser", "main", "run_report", "run_search"]
+
+SHOW = ["rank", "key", "object_dof", "controllable_dof", "uncontrollable_dof", "n_actuators", "primitives_met",
+        "pareto", "trial", "motion"]
+
+
+def add_parser(subparsers) -> None:
+    """Register ``search`` and ``report`` on an argparse sub-parsers object."""
+    p = subparsers.add_parser(
+        "search", help="guided (optuna) search of a design space into ranked tables and a report",
+        description="Search a design space (search_spaces/*.yaml) with optuna: screen and judge each drawn "
+        "layout once, rank, analyse the top in full and write results/<space>/. Re-running the same "
+        "command continues the study.")
+    _search_arguments(p)
+    p.set_defaults(func=run_search)
+    r = subparsers.add_parser("report", help="rebuild a search's tables, plots and report from its study",
+                              description="Rebuild the outputs of `handsearch search` from the study alone.")
+    r.add_argument("run", help="the run folder (holds study.log unless --storage is given)")
+    r.add_argument("--storage", default=None, help="RDB URL or journal file of the study (default RUN/study.log)")
+    r.add_argument("--study", default=None, help="study name (default: the only study in the storage)")
+    r.add_argument("--jobs", type=int, default=1, help="worker processes for the full analyses")
+    r.add_argument("--top", type=int, default=None, help="layouts analysed in full (default: the search's)")
+    r.set_defaults(func=run_report)
+
+
+def _search_arguments(p: argparse.ArgumentParser) -> None:
+    from handsearch.search.optimise import BATCH, SAMPLERS
+
+    p.add_argument("space", help="design-space file (.yaml or .toml)")
+    p.add_argument("--trials", type=int, default=None,
+                   help="completed trials the study should hold (default 200 unless --timeout is given)")
+    p.add_argument("--timeout", default=None, help="stop after this long: 8h, 30m, 90s, 1h30m")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes on this machine (default 1)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the sampler, screen and judge (default: the space's)")
+    p.add_argument("--sampler", default="tpe", help=f"one of {', '.join(SAMPLERS)} (default tpe: grouped multivariate TPE)")
+    p.add_argument("--storage", default=None,
+                   help="shared study storage: postgresql+psycopg2://USER@HOST/DB, or a journal file (default OUT/study.log)")
+    p.add_argument("--study", default=None, help="study name (default: the space's name)")
+    p.add_argument("--out", default=None, help="output folder (default results/<space name>)")
+    p.add_argument("--top", type=int, default=None, help="layouts judged into the top and analysed in full (default: the space's)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--batch", type=int, default=BATCH, help=argparse.SUPPRESS)
+    p.add_argument("--heartbeat", type=int, default=30, help=argparse.SUPPRESS)
+
+
+def run_search(args) -> int:
+    """Run ``search`` from parsed arguments; prints a summary, returns the exit code."""
+    from handsearch.search.optimise import SAMPLERS, search
+
+    if args.sampler not in SAMPLERS:
+        raise HandsearchError(f"--sampler: unknown sampler {args.sampler!r} (expected one of {', '.join(SAMPLERS)})")
+    if args.batch < 1 or args.heartbeat < 1:
+        raise HandsearchError("--batch and --heartbeat must be >= 1")
+    res = search(args.space, trials=args.trials, timeout=args.timeout, seed=args.seed, sampler=args.sampler,
+                 storage=args.storage, study=args.study, out=args.out, jobs=args.jobs, progress=not args.no_progress,
+                 top=args.top, batch=args.batch, heartbeat=args.heartbeat)
+    c, t = res.counts, res.timings
+    print(f"{args.space}: study {res.study.study_name!r} in {res.storage}: {c.get('trials', 0)} trials, "
+          f"{c.get('distinct', 0)} distinct layouts ({c.get('repeats', 0)} repeats), {c.get('feasible', 0)} feasible, "
+          f"{c.get('pareto', 0)} on the Pareto front; top {c.get('full', 0)} analysed in full "
+          f"({t['search_s']:.1f} s searching, {t['outputs_s']:.1f} s outputs)")
+    _print_table(res.table)
+    print(f"wrote {res.out}/ranked.csv, ranked.parquet, ranked.md, report.html, pareto.png, convergence.png, hands/")
+    if args.storage is None:
+        print(f"browse the study offline: optuna-dashboard {res.out}/study.log   (pip install optuna-dashboard)")
+    return 0
+
+
+def _print_table(df) -> None:
+    if len(df):
+        print(df[[c for c in SHOW if c in df.columns]].head(5).to_string(index=False))
+
+
+def run_report(args) -> int:
+    from handsearch.search.outputs import rebuild
+
+    table, counts, out = rebuild(args.run, storage=args.storage, study=args.study, jobs=args.jobs, top=args.top)
+    print(f"{out}: {counts.get('trials', 0)} trials, {counts.get('distinct', 0)} distinct layouts; rebuilt from the study")
+    _print_table(table)
+    return 0
+
+
+def main(argv=None) -> int:
+    """Stand-alone entry: ``python -m handsearch.cli.search SPACE [...]``."""
+    from handsearch.cli.runner import run_guarded
+
+    p = argparse.ArgumentParser(prog="handsearch search")
+    _search_arguments(p)
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(message)s")
+    return run_guarded(run_search, args)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,267 @@
+"""The outputs of a search, built from its study alone (``handsearch report RUN`` reruns this).
+
+Files in the run folder (``results/README.md`` documents them): ``ranked.csv``,
+``ranked.parquet``, ``ranked.md``, ``report.html``, ``pareto.png``, ``convergence.png``,
+``figures/rank-0001.png`` …, ``hands/rank-0001.yaml`` …, ``manifest.json`` and the study
+itself (``study.log`` unless ``--storage`` put it elsewhere).  ``full/`` caches the full
+analyses of the top (delete it freely).
+
+The table has the columns of ``enumerate`` plus ``trial`` (the position, among completed
+trials, of the first trial that drew the layout), ``pareto`` (on the Pareto front of the
+objectives among feasible layouts) and ``sampler``; rows are ranked feasible first, then the
+Pareto front, then ``rank_by``, then the key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import html
+import json
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+import optuna
+import pandas as pd
+
+from handsearch.core.files import atomic_write
+from handsearch.errors import HandsearchError
+from handsearch.report import drawings, tables
+from handsearch.report import html as report_html
+from handsearch.search import generate, score
+from handsearch.search.optimise import (
+    Evaluator,
+    _fixed_layout,
+    _judge_task,
+    _params_by_key,
+    distinct_rows,
+    judge_top,
+    objective_names,
+    objective_values,
+)
+from handsearch.search.params import Plan, layout_catalog, search_plan
+from handsearch.search.space import Space, loads
+from handsearch.search.storage import mask_url, open_storage
+
+__all__ = ["finish", "hypervolume_curve", "pareto_mask", "rebuild"]
+
+log = logging.getLogger(__name__)
+EXTRA = ("trial", "pareto", "sampler")
+
+
+def pareto_mask(values: np.ndarray, maximise: list[bool]) -> np.ndarray:
+    """Rows of ``values`` (n, k) that no other row dominates.
+
+    >>> pareto_mask(np.array([[1, 1], [2, 0], [0, 0], [1, 1]]), [True, True]).tolist()
+    [True, True, False, True]
+    """
+    v = np.asarray(values, dtype=float) * np.where(maximise, 1.0, -1.0)
+    n = len(v)
+    keep = np.ones(n, bool)
+    for i in range(n):
+        dom = (v >= v[i]).all(1) & (v > v[i]).any(1)
+        keep[i] = not dom.any()
+    return keep
+
+
+def hypervolume_curve(values: np.ndarray, maximise: list[bool], points: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """Hypervolume of the front of the first ``n`` rows, for ``n`` on a grid of ``points``."""
+    v = -np.asarray(values, dtype=float) * np.where(maximise, 1.0, -1.0)  # minimisation
+    if not len(v):
+        return np.zeros(0, int), np.zeros(0)
+    ref = v.max(0) + 1.0
+    grid = np.unique(np.linspace(1, len(v), min(points, len(v))).astype(int))
+    from optuna._hypervolume import compute_hypervolume
+
+    hv = [compute_hypervolume(v[:n], ref) if v.shape[1] > 1 else float(ref[0] - v[:n, 0].min()) for n in grid]
+    return grid, np.array(hv)
+
+
+def _table(study: optuna.Study, sp: Space, plan: Plan, ev: Evaluator, top: int, seed: int, sampler: str,
+           judge: bool, cache: Path | None) -> tuple[pd.DataFrame, dict, dict]:
+    rows, first, n_done = distinct_rows(study)
+    if not rows:
+        return pd.DataFrame(columns=list(score.COLUMNS) + list(EXTRA)), {}, {"trials": n_done}
+    done = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    params = _params_by_key(done)
+    designs = {k: _fixed_layout(plan, params[k]).designs for k in rows}
+    ranked = judge_top(sp, rows, designs, ev, top, seed) if judge and top > 0 else \
+        score.rank(pd.DataFrame(list(rows.values())), sp.rank_by, sp.constraints)
+    judged = int((ranked["stage"] != "screen").sum())
+    # the full analysis of the final top (cached per key and seed)
+    full: dict[str, dict] = {}
+    keys = list(ranked.head(top)["key"]) if judge else []
+    todo = []
+    for k in keys:
+        p = cache / (hashlib.sha1(f"{seed}:{k}".encode()).hexdigest() + ".json") if cache else None
+        if p is not None and p.exists():
+            full[k] = json.loads(p.read_text())
+        else:
+            todo.append(k)
+    for k, vals in ev.map(_judge_task, [(k, designs[k], rows[k], seed, True) for k in todo]):
+        full[k] = vals
+        if cache is not None:
+            atomic_write(cache / (hashlib.sha1(f"{seed}:{k}".encode()).hexdigest() + ".json"),
+                                json.dumps(vals, sort_keys=True, default=str))
+    for k, vals in full.items():
+        rows[k] = {**rows[k], **{c: v for c, v in vals.items() if c in rows[k]}}
+    df = pd.DataFrame(list(rows.values()))
+    df["trial"] = [first[k] for k in df["key"]]
+    feas, _ = score.feasibility(df, sp.constraints)
+    maxi = [k.descending for k in sp.objectives] if sp.objectives else [True]
+    vals = np.array([objective_values(sp, r) for r in df.to_dict("records")])
+    par = np.zeros(len(df), bool)
+    idx = np.flatnonzero(feas.values)
+    if len(idx):
+        par[idx] = pareto_mask(vals[idx], maxi)
+    df["pareto"] = par
+    df["sampler"] = sampler
+    ranked = score.rank(df, sp.rank_by, sp.constraints)
+    ranked = ranked.sort_values(["feasible", "pareto"], ascending=[False, False], kind="mergesort")
+    ranked = ranked.reset_index(drop=True)
+    ranked["rank"] = np.arange(1, len(ranked) + 1)
+    cols = [c for c in ranked.columns if c not in EXTRA] + list(EXTRA)
+    counts = {"trials": n_done, "distinct": len(rows), "repeats": n_done - len(rows),
+              "failed": len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.FAIL,))),
+              "feasible": int(ranked["feasible"].sum()), "pareto": int(ranked["pareto"].sum()),
+              "judged": judged, "full": int((ranked["stage"] == "full").sum())}
+    extra = {"full": full, "designs": designs, "first": first, "values": vals, "maximise": maxi}
+    return ranked[cols], counts, extra
+
+
+def _plots(out: Path, ranked: pd.DataFrame, sp: Space, extra: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    names = objective_names(sp)
+    maxi = extra["maximise"]
+    order = ranked.sort_values("trial", kind="mergesort")
+    vals = np.array([objective_values(sp, r) for r in order.to_dict("records")]) if len(order) else np.zeros((0, 1))
+    feas = order["feasible"].to_numpy(bool) if len(order) else np.zeros(0, bool)
+    # pareto.png: the first two objectives (or the first two rank_by columns)
+    cols = [k.column for k in (sp.objectives or sp.rank_by)][:2]
+    if len(cols) < 2:
+        cols = cols + ["n_actuators" if cols[0] != "n_actuators" else "object_dof"]
+    fig, ax = plt.subplots(figsize=(6, 4.5), dpi=90)
+    if len(ranked):
+        rng = np.random.default_rng(0)
+        jit = lambda s: s.to_numpy(float) + rng.uniform(-0.15, 0.15, len(s)) * (s.dtype != float)
+        f = ranked["feasible"].to_numpy(bool)
+        p = ranked["pareto"].to_numpy(bool)
+        ax.scatter(jit(ranked[cols[0]][~f]), jit(ranked[cols[1]][~f]), s=8, c="0.8", label="infeasible")
+        ax.scatter(jit(ranked[cols[0]][f & ~p]), jit(ranked[cols[1]][f & ~p]), s=10, c="C0", label="feasible")
+        ax.scatter(ranked[cols[0]][p], ranked[cols[1]][p], s=40, c="C3", marker="*", label="Pareto front")
+        ax.legend(fontsize=8)
+    ax.set_xlabel(cols[0])
+    ax.set_ylabel(cols[1])
+    ax.set_title(f"{sp.name}: distinct layouts (objectives {', '.join(names)})", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "pareto.png")
+    plt.close(fig)
+    # convergence.png: best (first objective, feasible) and hypervolume vs distinct evaluations
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8), dpi=90)
+    if len(vals):
+        sgn = 1.0 if maxi[0] else -1.0
+        v0 = np.where(feas, sgn * vals[:, 0], -np.inf)
+        best = np.maximum.accumulate(v0) * sgn
+        a1.plot(np.arange(1, len(best) + 1), np.where(np.isfinite(best), best, np.nan))
+        fv = np.where(feas[:, None], vals, np.nan)
+        ok = ~np.isnan(fv).any(1)
+        if ok.any():
+            g, hv = hypervolume_curve(vals[ok], maxi)
+            a2.plot(np.flatnonzero(ok)[g - 1] + 1, hv)
+    a1.set_xlabel("distinct evaluations")
+    a1.set_ylabel(f"best {names[0]} (feasible)")
+    a2.set_xlabel("distinct evaluations")
+    a2.set_ylabel("hypervolume (feasible)")
+    fig.suptitle(f"{sp.name}: convergence", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "convergence.png")
+    plt.close(fig)
+
+
+def finish(study: optuna.Study, sp: Space, plan: Plan, ev: Evaluator, out: Path, top: int, seed: int,
+           sampler: str, report: bool = True, judge: bool = True, storage_label: str = "") -> tuple[pd.DataFrame, dict, float]:
+    """Build the ranked table from the study and write every output; returns table, counts, seconds."""
+    t0 = time.perf_counter()
+    out = Path(out)
+    ranked, counts, extra = _table(study, sp, plan, ev, top, seed, sampler, judge, out / "full" if report else None)
+    title = f"handsearch search {sp.name}"
+    tables.write_tables(ranked, out)
+    md = {"raw": "-", "candidates": "-", "unique": "-", "screened": counts.get("distinct", 0),
+          "feasible": counts.get("feasible", 0), "full": counts.get("full", 0)}
+    tables.write_markdown(ranked, out, title, md)
+    summary = (f"{counts.get('trials', 0)} trials ({sampler}), {counts.get('distinct', 0)} distinct layouts evaluated "
+               f"({counts.get('repeats', 0)} repeats cost nothing), {counts.get('feasible', 0)} feasible, "
+               f"{counts.get('pareto', 0)} on the Pareto front of {', '.join(objective_names(sp))}; "
+               f"{counts.get('judged', 0)} judged, top {counts.get('full', 0)} fully analysed.")
+    text = (out / "ranked.md").read_text(encoding="utf-8").split("\n")
+    text[2] = summary
+    atomic_write(out / "ranked.md", "\n".join(text))
+    hands, details = [], []
+    if report and len(ranked):
+        _plots(out, ranked, sp, extra)
+        for _, r in ranked.head(top).iterrows():
+            rk = int(r["rank"])
+            designs = extra["designs"][r["key"]]
+            cat = layout_catalog(sp, designs)
+            hand = generate.build_hand(cat, list(range(len(designs))), actuated=tuple(str(r["actuated"]).split()),
+                                       name=f"{sp.name}-rank-{rk:04d}")
+            header = (f"rank {rk} of {sp.name} ({sp.source}), handsearch search, seed {seed}\nkey {r['key']}\n"
+                      f"object DOF {r['object_dof']}, uncontrollable DOF {r['uncontrollable_dof']}, "
+                      f"primitives met: {r['primitives'] or 'none'}\nanalyse again: handsearch analyze hands/rank-{rk:04d}.yaml")
+            hands.append((rk, hand, header))
+            fig = f"figures/rank-{rk:04d}.png"
+            drawings.draw_hand(hand, out / fig, f"#{rk} {r['key']}")
+            d = dict(extra["full"].get(r["key"], {}))
+            d.update(rank=rk, key=r["key"], figure=fig, hand=f"hands/rank-{rk:04d}.yaml", dexterity=r["dexterity"])
+            details.append(d)
+        tables.write_hands(hands, out)
+        report_html.write_report(ranked, out, title, md, details)
+        doc = (out / "report.html").read_text(encoding="utf-8")
+        doc = doc.replace("</h1><p>", f"</h1><p>{html.escape(summary)}</p><p><img src='pareto.png' alt='Pareto front'>"
+                          "<img src='convergence.png' alt='convergence'></p><p>", 1)
+        atomic_write(out / "report.html", doc)
+    manifest = {
+        "command": "search", "space": sp.source, "space_name": sp.name, "space_sha256": sp.digest, "seed": seed,
+        "top": top, "sampler": sampler, "objectives": objective_names(sp), "study": study.study_name,
+        "storage": mask_url(storage_label), "counts": counts, "columns": list(ranked.columns),
+        "rank_by": [str(k) for k in sp.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    tables.write_manifest(out, manifest)
+    return ranked, counts, time.perf_counter() - t0
+
+
+def rebuild(run: str | Path, storage: str | None = None, study: str | None = None, jobs: int = 1,
+            top: int | None = None) -> tuple[pd.DataFrame, dict, Path]:
+    """``handsearch report RUN``: rebuild a search's outputs from its study alone."""
+    out = Path(run)
+    if storage is None and not (out / "study.log").exists():
+        raise HandsearchError(f"{out}: no study.log here (give the run folder of a search, or --storage URL --study NAME)")
+    st = open_storage(storage, out)
+    try:
+        names = [s.study_name for s in optuna.get_all_study_summaries(st.storage, include_best_trial=False)]
+        if study is None:
+            if len(names) != 1:
+                raise HandsearchError(f"{st.label}: holds {len(names)} studies ({', '.join(names) or 'none'}): give --study NAME")
+            study = names[0]
+        if study not in names:
+            raise HandsearchError(f"{st.label}: no study {study!r} (studies: {', '.join(names) or 'none'})")
+        s = optuna.load_study(study_name=study, storage=st.storage)
+        cfg = s.user_attrs.get("handsearch")
+        if cfg is None:
+            raise HandsearchError(f"study {study!r} in {st.label} was not made by handsearch search")
+        sp = loads(s.user_attrs["space_text"], s.user_attrs.get("space_source", "<study>"),
+                   toml=bool(s.user_attrs.get("space_toml")), search=True)
+        ev = Evaluator(sp, jobs)
+        try:
+            table, counts, _ = finish(s, sp, search_plan(sp), ev, out, cfg["top"] if top is None else top,
+                                      cfg["seed"], cfg["sampler"], storage_label=st.label)
+        finally:
+            ev.close()
+    finally:
+        st.close()
+    return table, counts, out
