@@ -496,16 +496,17 @@ def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, bat
             first_told: set[str] = set()
             for tr, lay in asked:
                 row = fresh.get(lay.key) or rows[lay.key]
-                for name, v in _constraints(sp, row).items():
-                    tr.set_constraint(name, v)
-                tr.set_user_attr("key", lay.key)
-                if lay.key in fresh and lay.key not in first_told:
-                    tr.set_user_attr("row", row)
-                    first_told.add(lay.key)
-                else:
-                    tr.set_user_attr("repeat", True)
-                try:
+                try:  # another worker may have failed it as stale (a starved heartbeat)
+                    for name, v in _constraints(sp, row).items():
+                        tr.set_constraint(name, v)
+                    tr.set_user_attr("key", lay.key)
+                    if lay.key in fresh and lay.key not in first_told:
+                        tr.set_user_attr("row", row)
+                    else:
+                        tr.set_user_attr("repeat", True)
                     study.tell(tr, objective_values(sp, row))
+                    if lay.key in fresh:
+                        first_told.add(lay.key)
                 except (optuna.exceptions.UpdateFinishedTrialError, RuntimeError) as exc:
                     log.warning("trial %d was finished elsewhere (%s): its result is dropped", tr.number, exc)
                 hb.remove(tr._trial_id)
