@@ -28,9 +28,10 @@ if TYPE_CHECKING:  # pragma: no cover - types only
     from handsearch.algebra.subgroups import Product
     from handsearch.analysis.actuators import ActuatorReport
     from handsearch.analysis.analyze import AnalysisResult, ClaimCheck
+    from handsearch.design.optimise import SearchResult
+    from handsearch.design.pipeline import RunSummary
+    from handsearch.design.space import Space
     from handsearch.model.spec import HandSpec
-    from handsearch.search.pipeline import RunSummary
-    from handsearch.search.space import Space
 
 __version__ = "0.1.0"
 __all__ = [
@@ -39,9 +40,11 @@ __all__ = [
     "analyze",
     "check",
     "enumerate_space",
+    "import_urdf",
     "load_hand",
     "load_space",
     "parse_motion",
+    "search",
 ]
 
 
@@ -121,7 +124,7 @@ def load_space(path: str | Path) -> Space:
     >>> sp.name, [p.name for p in sp.primitives]
     ('quickstart', ['twist', 'lift', 'roll', 'writing'])
     """
-    from handsearch.search.space import load_space as _load
+    from handsearch.design.space import load_space as _load
 
     return _load(path)
 
@@ -141,7 +144,49 @@ def enumerate_space(
     >>> list(run.table["rank"].head(3)), run.to_dict()["counts"]["screened"]
     ([1, 2, 3], 36)
     """
-    from handsearch.search.pipeline import enumerate_space as _enumerate
+    from handsearch.design.pipeline import enumerate_space as _enumerate
 
     return _enumerate(space, out, jobs=jobs, top=top, seed=seed, limit=limit, progress=progress,
                       judge_limit=judge_limit, time_limit=time_limit)
+
+
+def search(
+    space: str | Path, trials: int | None = None, seed: int | None = None, out: str | Path | None = None,
+    **options,
+) -> SearchResult:
+    """What ``handsearch search`` does: a guided (optuna) search, resumable, ranked by the judge.
+
+    Returns the optuna study (``.study``) and the ranked table (``.table``, a DataFrame);
+    ``options`` are those of :func:`handsearch.design.optimise.search` (``sampler``,
+    ``timeout``, ``storage``, ``jobs`` …).  Re-running with the same ``out`` continues the study.
+
+    >>> import tempfile
+    >>> res = search("search_spaces/quickstart.yaml", trials=8, seed=1, out=tempfile.mkdtemp(), report=False)
+    >>> len(res.study.trials), list(res.table.columns[:2])
+    (8, ['rank', 'key'])
+    """
+    from handsearch.design.optimise import search as _search
+
+    return _search(space, trials=trials, seed=seed, out=out, **options)
+
+
+def import_urdf(path: str | Path, palm: str, tips, **options) -> HandSpec:
+    """A hand from a URDF (or MJCF) file through Pinocchio, as ``handsearch import-urdf`` writes it.
+
+    ``options``: ``q`` (joint values), ``tip_offset``, ``contact`` … of
+    :func:`handsearch.model.urdf.import_text`.
+
+    >>> import pathlib, tempfile
+    >>> urdf = pathlib.Path(tempfile.mkdtemp()) / "one.urdf"
+    >>> _ = urdf.write_text('''<robot name="one"><link name="palm"/><link name="l1"/><link name="tip"/>
+    ... <joint name="j1" type="revolute"><parent link="palm"/><child link="l1"/><axis xyz="0 1 0"/>
+    ...   <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+    ... <joint name="t" type="fixed"><parent link="l1"/><child link="tip"/><origin xyz="0 0 0.05"/></joint>
+    ... </robot>''')
+    >>> hand = import_urdf(urdf, "palm", ["tip"])
+    >>> [j.name for j in hand.joints], hand.fingers[0].contact.type.value
+    (['j1'], 'point')
+    """
+    from handsearch.model.urdf import import_hand
+
+    return import_hand(path, palm, list(tips), **options)

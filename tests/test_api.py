@@ -1,5 +1,6 @@
 """The public Python API returns what the CLI prints."""
 
+import importlib
 import json
 
 import pandas as pd
@@ -46,3 +47,12 @@ def test_import_is_light():
     code = "import sys, handsearch; print(sorted(m for m in ('pandas', 'pinocchio', 'networkx') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_api_search_returns_the_study_and_the_ranked_table(tmp_path):
+    res = handsearch.search("search_spaces/quickstart.yaml", trials=6, seed=2, out=tmp_path, report=False)
+    assert len(res.study.trials) == 6
+    assert isinstance(res.table, pd.DataFrame) and {"trial", "pareto", "sampler"} <= set(res.table.columns)
+    importlib.import_module("handsearch.design.space")  # importing the subpackage must not hide the function
+
+    assert callable(handsearch.search)

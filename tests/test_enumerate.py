@@ -11,12 +11,12 @@ import pandas as pd
 import pytest
 
 from handsearch.cli import enumerate as enumerate_cli
+from handsearch.design import generate, screen
+from handsearch.design import pipeline as ec
+from handsearch.design import primitives as prim
+from handsearch.design.space import PrimitiveSpec, load_space
 from handsearch.engine import numeric
 from handsearch.model.handfile import load_hand
-from handsearch.search import generate, screen
-from handsearch.search import pipeline as ec
-from handsearch.search import primitives as prim
-from handsearch.search.space import PrimitiveSpec, load_space
 
 QS = "search_spaces/quickstart.yaml"
 

@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 from handsearch.cli import main
-from handsearch.search import pipeline, score
+from handsearch.design import pipeline, score
 
 ROOT = Path(__file__).resolve().parents[1]
 SPACE = "search_spaces/quickstart.yaml"

@@ -2,11 +2,11 @@
 
 import numpy as np
 
+from handsearch.design import finite, generate
+from handsearch.design import primitives as prim
+from handsearch.design.screen import screen
+from handsearch.design.space import load_space
 from handsearch.engine import check
-from handsearch.search import finite, generate
-from handsearch.search import primitives as prim
-from handsearch.search.screen import screen
-from handsearch.search.space import load_space
 
 
 def _layouts(cat, n, pick, seed=1):

@@ -18,9 +18,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from handsearch.algebra import expr
+from handsearch.design import space
 from handsearch.errors import HandsearchError
 from handsearch.model import handfile, reader
-from handsearch.search import space
 
 DEADLINE = timedelta(milliseconds=500)  # per input, generous for a loaded 2-core machine
 #: examples per test; FUZZ_EXAMPLES=5000 for a long local hunt

@@ -4,9 +4,9 @@
 import numpy as np
 import pytest
 
+from handsearch.design import generate
+from handsearch.design.space import load_space, loads
 from handsearch.engine import numeric
-from handsearch.search import generate
-from handsearch.search.space import load_space, loads
 
 TINY = """
 name: tiny

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).resolve().parents[1] / "handsearch"
-LAYERS = ["core", "model", "algebra", "engine", "analysis", "report", "search", "cli"]
+LAYERS = ["core", "model", "algebra", "engine", "analysis", "report", "design", "cli"]
 ANYWHERE = {"errors", "__init__", "__main__", "__version__", "conftest"}  # handsearch.errors: imported from every layer
 
 
@@ -55,6 +55,6 @@ def test_imports_only_downward(path):
 
 def test_the_checker_catches_an_upward_import(tmp_path):
     bad = tmp_path / "bad.py"
-    bad.write_text("from handsearch.search import screen\n")
+    bad.write_text("from handsearch.design import screen\n")
     layers = [_layer(m) for _, m in _imports(bad)]
-    assert max(layers) == LAYERS.index("search")
+    assert max(layers) == LAYERS.index("design")

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from handsearch.core import batched, linalg, screws
+from handsearch.design import generate, screen
+from handsearch.design.space import load_space
 from handsearch.engine import numeric
-from handsearch.search import generate, screen
-from handsearch.search.space import load_space
 
 
 def _sample(space, n, seed=0, chunk=1):
@@ -73,9 +73,9 @@ def test_budget_actuation_matches_actuator_sets():
     import numpy as np
 
     from handsearch.analysis.actuators import actuator_sets
-    from handsearch.search import generate
-    from handsearch.search.screen import screen
-    from handsearch.search.space import loads
+    from handsearch.design import generate
+    from handsearch.design.screen import screen
+    from handsearch.design.space import loads
 
     sp = loads(
         """
@@ -107,7 +107,7 @@ actuation: {policy: budget, max: 3}
 def test_every_joint_and_contact_type_agrees_with_numeric():
     """H, C, S joints and sliding, soft, rigid contacts: the screen's reference and generic
     figures are the numeric engine's."""
-    from handsearch.search.space import loads
+    from handsearch.design.space import loads
 
     sp = loads(
         """
@@ -165,7 +165,7 @@ actuation: {policy: budget, max: 4}
 
 def _budget_jacobians(n, seed, spread):
     """Limb Jacobians of ``n`` random three-finger layouts at random joint values."""
-    from handsearch.search.space import loads
+    from handsearch.design.space import loads
 
     cat = generate.catalog(loads(_BUDGET3, "budget3.yaml"))
     ca = screen.choice_arrays(cat)

@@ -18,11 +18,11 @@ import pandas as pd
 import pytest
 
 from handsearch.cli import main
-from handsearch.search import generate
-from handsearch.search.optimise import objective_values, search
-from handsearch.search.params import search_plan, suggest_layout
-from handsearch.search.space import load_space, loads
-from handsearch.search.storage import mask_url
+from handsearch.design import generate
+from handsearch.design.optimise import objective_values, search
+from handsearch.design.params import search_plan, suggest_layout
+from handsearch.design.space import load_space, loads
+from handsearch.design.storage import mask_url
 
 QS = "search_spaces/quickstart.yaml"
 ARGS = {"trials": 40, "seed": 3, "top": 1, "batch": 8}
@@ -317,7 +317,7 @@ def test_another_seed_does_not_continue_a_study(reference, tmp_path, capsys):
 
 @pytest.mark.slow
 def test_a_search_that_saw_every_layout_ranks_its_top_as_enumerate_does(tmp_path):
-    from handsearch.search.pipeline import enumerate_space
+    from handsearch.design.pipeline import enumerate_space
 
     top = 3
     enum = enumerate_space(QS, tmp_path / "e", top=top, progress=False, report=False).table

@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
+from handsearch.design.space import load_space, loads
 from handsearch.errors import SpecError
-from handsearch.search.space import load_space, loads
 
 SPACES = sorted(Path("search_spaces").glob("*.yaml")) if Path("search_spaces").exists() else []
 

@@ -22,6 +22,8 @@ from hypothesis import strategies as st
 from handsearch.analysis.actuators import actuator_sets
 from handsearch.analysis.analyze import analyze
 from handsearch.cli import main
+from handsearch.design import generate
+from handsearch.design.space import load_space
 from handsearch.engine import numeric
 from handsearch.engine.pinocchio_bridge import (
     build_pinocchio,
@@ -34,8 +36,6 @@ from handsearch.model.handfile import dump_hand, hand_from_mapping, load_hand, l
 from handsearch.model.reader import read_mapping
 from handsearch.model.spec import Coupling, CouplingType, HandSpec
 from handsearch.model.urdf import import_hand, import_text, sanitize
-from handsearch.search import generate
-from handsearch.search.space import load_space
 
 from .strategies import hands, span_equal
 from .test_pinocchio import numeric_g, numeric_joint_values

@@ -15,11 +15,11 @@ import pytest
 from handsearch.algebra.expr import parse
 from handsearch.analysis.analyze import analyze
 from handsearch.cli import enumerate as enumerate_cli
+from handsearch.design import pipeline, score
+from handsearch.design import primitives as prim
+from handsearch.design.space import load_space
 from handsearch.engine import check
 from handsearch.model.handfile import load_hand
-from handsearch.search import pipeline, score
-from handsearch.search import primitives as prim
-from handsearch.search.space import load_space
 
 SPACE = """\
 name: overrated

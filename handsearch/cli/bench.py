@@ -40,10 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
+from handsearch.design import generate
+from handsearch.design.screen import choice_arrays, screen
+from handsearch.design.space import load_space
 from handsearch.engine import numeric
-from handsearch.search import generate
-from handsearch.search.screen import choice_arrays, screen
-from handsearch.search.space import load_space
 
 __all__ = ["BASELINES", "add_parser", "agreement", "main", "pinocchio_rate", "run", "screen_rate"]
 

@@ -67,7 +67,7 @@ def _one(task) -> dict:
     space, sampler, seed, evals, top, batch, judge = task
     import optuna
 
-    from handsearch.search.optimise import distinct_rows, search
+    from handsearch.design.optimise import distinct_rows, search
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     with tempfile.TemporaryDirectory() as d:
@@ -156,7 +156,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from handsearch.search.optimise import SAMPLERS
+    from handsearch.design.optimise import SAMPLERS
 
     samplers = tuple(args.sampler or ["tpe"])
     for s in samplers:

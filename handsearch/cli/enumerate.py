@@ -1,4 +1,4 @@
-"""``handsearch enumerate SPACE``: the command over :func:`handsearch.search.pipeline.enumerate_space`."""
+"""``handsearch enumerate SPACE``: the command over :func:`handsearch.design.pipeline.enumerate_space`."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import argparse
 import logging
 import sys
 
+from handsearch.design import pipeline
 from handsearch.errors import HandsearchError
-from handsearch.search import pipeline
 
 __all__ = ["add_parser", "main", "run"]
 

@@ -1,7 +1,7 @@
 """``handsearch search SPACE`` and ``handsearch report RUN`` (argparse front ends).
 
-The work is done by :func:`handsearch.search.optimise.search` and
-:func:`handsearch.search.outputs.rebuild`; this module parses options and prints summaries.
+The work is done by :func:`handsearch.design.optimise.search` and
+:func:`handsearch.design.outputs.rebuild`; this module parses options and prints summaries.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ def add_parser(subparsers) -> None:
 
 
 def _search_arguments(p: argparse.ArgumentParser) -> None:
-    from handsearch.search.optimise import BATCH, SAMPLERS
+    from handsearch.design.optimise import BATCH, SAMPLERS
 
     p.add_argument("space", help="design-space file (.yaml or .toml)")
     p.add_argument("--trials", type=int, default=None,
@@ -59,7 +59,7 @@ def _search_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_search(args) -> int:
     """Run ``search`` from parsed arguments; prints a summary, returns the exit code."""
-    from handsearch.search.optimise import SAMPLERS, search
+    from handsearch.design.optimise import SAMPLERS, search
 
     if args.sampler not in SAMPLERS:
         raise HandsearchError(f"--sampler: unknown sampler {args.sampler!r} (expected one of {', '.join(SAMPLERS)})")
@@ -86,7 +86,7 @@ def _print_table(df) -> None:
 
 
 def run_report(args) -> int:
-    from handsearch.search.outputs import rebuild
+    from handsearch.design.outputs import rebuild
 
     table, counts, out = rebuild(args.run, storage=args.storage, study=args.study, jobs=args.jobs, top=args.top)
     print(f"{out}: {counts.get('trials', 0)} trials, {counts.get('distinct', 0)} distinct layouts; rebuilt from the study")

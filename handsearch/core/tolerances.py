@@ -87,6 +87,6 @@ class Walk:
 #: ones reported
 JUDGE_WALK = Walk(step=0.12, steps=3, extra=12)
 
-#: the batched screen's walk (:mod:`handsearch.search.screen`): the same step, fewer steps;
+#: the batched screen's walk (:mod:`handsearch.design.screen`): the same step, fewer steps;
 #: the screen only decides which layouts are worth judging
 SCREEN_WALK = Walk(step=0.12, steps=2, extra=8)

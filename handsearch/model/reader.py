@@ -4,7 +4,7 @@ Numbers written exactly (integers, decimals, fractions as strings such as ``"1/3
 kept exact as :class:`fractions.Fraction`; floats stay floats.  Every rule broken raises a
 :class:`~handsearch.errors.SpecError` naming the file, the key path and the rule.  The
 hand schema (:mod:`handsearch.model.handfile`) and the design-space schema
-(:mod:`handsearch.search.space`) are both read through these functions.
+(:mod:`handsearch.design.space`) are both read through these functions.
 
 Examples
 --------

@@ -34,8 +34,8 @@ near 0 mean the reference is close to a singularity.
 
 Examples
 --------
->>> from handsearch.search.space import loads
->>> from handsearch.search import generate
+>>> from handsearch.design.space import loads
+>>> from handsearch.design import generate
 >>> sp = loads('''
 ... name: s
 ... fingers: 2
@@ -68,10 +68,10 @@ from handsearch.core.tolerances import (
     SCREEN_WALK,
     ZERO_ROTATION,
 )
+from handsearch.design import primitives as prim
+from handsearch.design.generate import Catalog, default_actuated
+from handsearch.design.library import probe_hand
 from handsearch.model.spec import ACTUABLE_TYPES, Contact, Joint, JointType
-from handsearch.search import primitives as prim
-from handsearch.search.generate import Catalog, default_actuated
-from handsearch.search.library import probe_hand
 
 __all__ = [
     "ChoiceArrays",

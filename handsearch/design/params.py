@@ -18,8 +18,8 @@ an invalid combination cannot be drawn at all (a uniform draw of the option word
 
 Continuous values are rounded to :data:`RESOLUTION` (file units, degrees) before the layout is
 built, so a layout key names its geometry exactly.  A space without search-only parameters
-(see :func:`handsearch.search.space.search_only_keys`) maps every draw onto the catalog of
-:mod:`handsearch.search.generate`: its key is the canonical key of ``enumerate`` (palm
+(see :func:`handsearch.design.space.search_only_keys`) maps every draw onto the catalog of
+:mod:`handsearch.design.generate`: its key is the canonical key of ``enumerate`` (palm
 symmetries and equal designs merged).  Other layouts are keyed by every drawn value
 (fingers by base; no palm symmetry dedupe): ``palm(radius=…,offset=…)|`` first, a tilt after
 its axis word (``t+1.27``), ``/h…`` and ``/c…`` for a drawn contact height and radius.
@@ -33,7 +33,7 @@ it out of the palm plane; an axis along ``ẑ`` turns about the tangential ``ẑ
 Examples
 --------
 >>> import optuna
->>> from handsearch.search.space import load_space
+>>> from handsearch.design.space import load_space
 >>> plan = search_plan(load_space("search_spaces/quickstart.yaml"))
 >>> study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=1))
 >>> lay = suggest_layout(study.ask(), plan)
@@ -52,14 +52,13 @@ from itertools import combinations
 
 import numpy as np
 
-from handsearch.model.spec import ContactType, Vec
-from handsearch.search import generate
-from handsearch.search.generate import (
+from handsearch.design import generate
+from handsearch.design.generate import (
     Catalog,
     Design,
     _radial,  # the catalog's rule: keys must agree
 )
-from handsearch.search.space import (
+from handsearch.design.space import (
     AxisOption,
     FingerOptions,
     Range,
@@ -67,6 +66,7 @@ from handsearch.search.space import (
     base_points,
     search_only_keys,
 )
+from handsearch.model.spec import ContactType, Vec
 
 __all__ = ["RESOLUTION", "Layout", "Plan", "layout_catalog", "search_plan", "suggest_layout"]
 

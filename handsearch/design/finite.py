@@ -1,9 +1,9 @@
 """Batched finite test of the target primitives: clear first-order false positives in bulk.
 
-The screen (:mod:`handsearch.search.screen`) says a layout meets a primitive ``P`` when the
+The screen (:mod:`handsearch.design.screen`) says a layout meets a primitive ``P`` when the
 tangent of ``P`` lies in every limb's twist span at the reference -- a first-order test,
 an upper bound of the finite one the judge applies
-(:func:`handsearch.search.primitives.meets`, via :func:`handsearch.engine.check.contained_in_motion`).
+(:func:`handsearch.design.primitives.meets`, via :func:`handsearch.engine.check.contained_in_motion`).
 Many layouts pass it and fail the finite test (their limbs follow ``P`` only to first
 order), and the judge costs about a second per layout, so :func:`finite_refuted` runs
 the finite test's core on many layouts in a few numpy calls:
@@ -25,8 +25,8 @@ refuted ⊆ not met.  ``tests/test_finite.py`` checks this against
 
 Examples
 --------
->>> from handsearch.search.space import loads
->>> from handsearch.search import generate
+>>> from handsearch.design.space import loads
+>>> from handsearch.design import generate
 >>> sp = loads('''
 ... name: s
 ... fingers: 2
@@ -49,9 +49,9 @@ import numpy as np
 
 from handsearch.core.batched import exp6_batch
 from handsearch.core.tolerances import RANK_TOL
+from handsearch.design.generate import Catalog
+from handsearch.design.screen import _scale, choice_arrays
 from handsearch.engine import check, numeric
-from handsearch.search.generate import Catalog
-from handsearch.search.screen import _scale, choice_arrays
 
 __all__ = ["DIRECTIONS", "REFUTE_FACTOR", "finite_refuted"]
 

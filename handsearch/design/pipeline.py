@@ -2,9 +2,9 @@
 
 Stages:
 
-1. **screen** -- the candidate stream of :mod:`handsearch.search.generate` is cut into fixed
+1. **screen** -- the candidate stream of :mod:`handsearch.design.generate` is cut into fixed
    chunks (``--chunk-size`` layouts; the cut never depends on ``--jobs``); each chunk is
-   deduped (palm symmetries) and screened in one batch (:mod:`handsearch.search.screen`) with
+   deduped (palm symmetries) and screened in one batch (:mod:`handsearch.design.screen`) with
    the seed ``(seed, chunk index)``, in a process pool of ``--jobs`` workers.  Each
    finished chunk is written to ``OUT/checkpoint/chunk-NNNNNN.parquet`` (atomically), so
    a killed run started again skips the chunks it has and gives the same table.
@@ -15,7 +15,7 @@ Stages:
 
    * while the top holds rows with screen primitives, the first untested screen rows in
      rank order (``FINITE_BATCH`` rows, doubling up to ``FINITE_BATCH_MAX``) get the
-     batched finite test (:mod:`handsearch.search.finite`), which clears first-order false
+     batched finite test (:mod:`handsearch.design.finite`), which clears first-order false
      positives in bulk (``stage = 'finite-screen'``);
    * then the unjudged rows of the top get the numeric judge (generic figures and finite
      primitive checks, ``stage = 'verified'``; cached in ``OUT/checkpoint/verify/``).
@@ -49,12 +49,12 @@ import numpy as np
 import pandas as pd
 
 from handsearch.core.files import atomic_parquet, atomic_write, ensure_dir
+from handsearch.design import generate, score
+from handsearch.design.finite import finite_refuted
+from handsearch.design.screen import screen
+from handsearch.design.space import Space, load_space
 from handsearch.errors import LayoutTimeout
 from handsearch.report import drawings, html, tables
-from handsearch.search import generate, score
-from handsearch.search.finite import finite_refuted
-from handsearch.search.screen import screen
-from handsearch.search.space import Space, load_space
 
 __all__ = ["CHUNK", "RunSummary", "enumerate_space"]
 

@@ -38,7 +38,7 @@ Counts
 
 Examples
 --------
->>> from handsearch.search.space import loads
+>>> from handsearch.design.space import loads
 >>> sp = loads('''
 ... name: tiny
 ... fingers: 2
@@ -66,6 +66,9 @@ import numpy as np
 
 from handsearch.core import linalg
 from handsearch.core.tolerances import GEOM_TOL, RANK_TOL
+from handsearch.design import primitives as prim
+from handsearch.design.library import probe_hand
+from handsearch.design.space import FingerOptions, Space
 from handsearch.model.spec import (
     ACTUABLE_TYPES,
     Contact,
@@ -77,9 +80,6 @@ from handsearch.model.spec import (
     Vec,
     as_float,
 )
-from handsearch.search import primitives as prim
-from handsearch.search.library import probe_hand
-from handsearch.search.space import FingerOptions, Space
 
 __all__ = [
     "JOINT_LETTERS",

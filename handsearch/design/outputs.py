@@ -26,11 +26,8 @@ import optuna
 import pandas as pd
 
 from handsearch.core.files import atomic_write
-from handsearch.errors import HandsearchError
-from handsearch.report import drawings, tables
-from handsearch.report import html as report_html
-from handsearch.search import generate, score
-from handsearch.search.optimise import (
+from handsearch.design import generate, score
+from handsearch.design.optimise import (
     Evaluator,
     _fixed_layout,
     _judge_task,
@@ -40,9 +37,12 @@ from handsearch.search.optimise import (
     objective_names,
     objective_values,
 )
-from handsearch.search.params import Plan, layout_catalog, search_plan
-from handsearch.search.space import Space, loads
-from handsearch.search.storage import mask_url, open_storage
+from handsearch.design.params import Plan, layout_catalog, search_plan
+from handsearch.design.space import Space, loads
+from handsearch.design.storage import mask_url, open_storage
+from handsearch.errors import HandsearchError
+from handsearch.report import drawings, tables
+from handsearch.report import html as report_html
 
 __all__ = ["finish", "hypervolume_curve", "pareto_mask", "rebuild"]
 

@@ -41,7 +41,7 @@ A hand **meets** a primitive ``P`` (a product of subgroups, or one subgroup) whe
    in the primitive's frame), and at the generic configuration of
    :func:`handsearch.engine.numeric.figures` when the reference is singular.
 
-The batched screen (:mod:`handsearch.search.screen`) uses the first-order version of 1 (the
+The batched screen (:mod:`handsearch.design.screen`) uses the first-order version of 1 (the
 tangent of ``P`` lies in every limb's twist span at the reference) with 2 at its generic
 configuration; the full stage replaces it by the definition above for the ranked top.
 
@@ -63,9 +63,9 @@ import numpy as np
 
 from handsearch.algebra import subgroups as sg
 from handsearch.core import linalg
+from handsearch.design.library import LIBRARY, Primitive, PrimitiveSpec
 from handsearch.engine import numeric
 from handsearch.model.spec import HandSpec
-from handsearch.search.library import LIBRARY, Primitive, PrimitiveSpec
 
 __all__ = [
     "LIBRARY",

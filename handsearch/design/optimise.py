@@ -7,12 +7,12 @@ Trials are asked in **batches** of :data:`BATCH`; trial ``i`` of batch ``b`` hol
 ``(seed, slot)``, so what it draws depends only on the trials completed before the batch
 (the storage is the single source of truth: nothing else is carried from one batch to the
 next; TPE runs without the constant liar, which would make a draw depend on the batch's
-running trials).  Each drawn layout (:mod:`handsearch.search.params`) is looked up by its
+running trials).  Each drawn layout (:mod:`handsearch.design.params`) is looked up by its
 canonical key: a layout scored before is **never scored again** (its trial is told the same
 values and counted as a repeat).  New layouts are screened one by one (seed ``(seed, crc32
 (key))``, so a row depends only on its layout), then every new layout whose screen row
 enters the top ``top`` of the ranking gets the numeric **judge**
-(:func:`handsearch.search.score.full_scores`: generic figures, finite primitive checks), until the
+(:func:`handsearch.design.score.full_scores`: generic figures, finite primitive checks), until the
 top holds judged rows only -- the same screen → judge path as ``enumerate``, so a layout's
 reported row is the judge's whenever it is in the top.  The trials are then told, in trial
 order, with their objective values and constraints (``trial.set_constraint``: a value ``<= 0``
@@ -20,7 +20,7 @@ is feasible); the layout's row is stored in the trial's user attributes.
 
 A killed run started again with the same command continues the same study: trials left
 ``RUNNING`` by the dead worker are failed and their parameters queued again
-(:func:`handsearch.search.storage.recover_stale`), and the interrupted batch is completed with the
+(:func:`handsearch.design.storage.recover_stale`), and the interrupted batch is completed with the
 same seed.  So, for one worker, the ranked table is byte-identical across runs, for any
 ``--jobs`` (worker processes evaluate; one process asks and tells) and after a SIGKILL and
 resume.  Several workers sharing a study (two commands on one journal, or many machines on
@@ -59,12 +59,11 @@ import optuna
 import pandas as pd
 from optuna.trial import TrialState
 
-from handsearch.errors import HandsearchError
-from handsearch.search import score
-from handsearch.search.params import Layout, Plan, layout_catalog, search_plan, suggest_layout
-from handsearch.search.screen import screen
-from handsearch.search.space import Space, load_space
-from handsearch.search.storage import (
+from handsearch.design import score
+from handsearch.design.params import Layout, Plan, layout_catalog, search_plan, suggest_layout
+from handsearch.design.screen import screen
+from handsearch.design.space import Space, load_space
+from handsearch.design.storage import (
     DRAWN_ATTR,
     RETRY_ATTR,
     SLOT_ATTR,
@@ -74,6 +73,7 @@ from handsearch.search.storage import (
     open_storage,
     recover_stale,
 )
+from handsearch.errors import HandsearchError
 
 __all__ = [
     "BATCH",
@@ -355,7 +355,7 @@ def search(
     out : output folder (default ``results/<space name>``).
     jobs : worker processes evaluating layouts.
     top : layouts judged into the top and analysed in full (default: the space's ``top``).
-    report : write the outputs (:mod:`handsearch.search.outputs`) at the end.
+    report : write the outputs (:mod:`handsearch.design.outputs`) at the end.
     judge : judge the layouts entering the top (off only for benchmarks of the sampler).
     distinct : also stop once the study holds this many distinct layouts (benchmarks).
 
@@ -396,7 +396,7 @@ def search(
         parts = _loop(study_obj, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, batch, top, progress,
                       judge, distinct)
         t_search = time.perf_counter() - t0
-        from handsearch.search.outputs import finish
+        from handsearch.design.outputs import finish
 
         table, counts, t_out = finish(study_obj, sp, plan, ev, out, top, seed, sampler, report=report,
                                       judge=judge, storage_label=st.label)

@@ -7,7 +7,7 @@ key (so ties are broken the same way on every run and for any number of jobs).
 Examples
 --------
 >>> import pandas as pd
->>> from handsearch.search.space import Constraints, RankKey
+>>> from handsearch.design.space import Constraints, RankKey
 >>> df = pd.DataFrame({"key": ["b", "a", "c"], "object_dof": [4, 4, 5], "n_actuators": [4, 4, 8],
 ...                    "uncontrollable_dof": [0, 0, 1], "primitives_met": [1, 1, 0],
 ...                    "required_missing": ["", "", ""], "reference_singular": [False] * 3,
@@ -22,12 +22,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from handsearch.design import generate
+from handsearch.design import primitives as prim
+from handsearch.design.generate import Catalog
+from handsearch.design.screen import ScreenResult
+from handsearch.design.space import Constraints, RankKey, Space
 from handsearch.engine import numeric
-from handsearch.search import generate
-from handsearch.search import primitives as prim
-from handsearch.search.generate import Catalog
-from handsearch.search.screen import ScreenResult
-from handsearch.search.space import Constraints, RankKey, Space
 
 __all__ = [
     "COLUMNS",
@@ -115,13 +115,13 @@ def apply_refuted(df: pd.DataFrame, rows: np.ndarray, refuted: np.ndarray, space
     """Clear the primitives the batched finite test refuted, in place (``stage = 'finite-screen'``).
 
     ``rows`` are positions in ``df`` (screen rows), ``refuted`` their ``(len(rows),
-    n_primitives)`` answer of :func:`handsearch.search.finite.finite_refuted`.  The
+    n_primitives)`` answer of :func:`handsearch.design.finite.finite_refuted`.  The
     primitive columns (``p_*``, ``primitives``, ``primitives_met``, ``required_missing``) are
     recomputed; the figures stay the screen's.
 
     Examples
     --------
-    >>> from handsearch.search.space import loads
+    >>> from handsearch.design.space import loads
     >>> sp = loads("{name: s, fingers: 1, finger: {topologies: [R], axes: [z]}, primitives: [twist, lift]}")
     >>> df = pd.DataFrame({"stage": ["screen"], "p_twist": [True], "p_lift": [True], "primitives": ["twist;lift"],
     ...                    "primitives_met": [2], "required_missing": [""]})

@@ -1,7 +1,7 @@
 """The library of target manipulation primitives, as data (no hand, no engine).
 
 A primitive is a named product of Hervé subgroups relative to the palm, with ``O`` the
-object reference point; :mod:`handsearch.search.primitives` turns one into subgroups for
+object reference point; :mod:`handsearch.design.primitives` turns one into subgroups for
 a hand and judges whether a hand meets it.  Space files name library primitives or add
 their own :class:`PrimitiveSpec`.
 

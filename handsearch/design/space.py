@@ -50,6 +50,7 @@ from pathlib import Path
 from typing import Any
 
 from handsearch.core.tolerances import GEOM_TOL
+from handsearch.design.library import LIBRARY, PrimitiveSpec, validate_motion
 from handsearch.errors import SpecError
 from handsearch.model.reader import (
     check_keys,
@@ -62,7 +63,6 @@ from handsearch.model.reader import (
     show,
 )
 from handsearch.model.spec import ContactType, JointType, Num, Vec
-from handsearch.search.library import LIBRARY, PrimitiveSpec, validate_motion
 
 __all__ = [
     "SCORE_COLUMNS",
