@@ -211,16 +211,24 @@ def _project(tw, theta, g, iters=NEWTON_ITERS):
     """Batched Newton projection onto the closure manifold; returns θ, g, residual.
 
     Steps are minimal-norm solutions ``dx = −Aᵀ (A Aᵀ)⁺ r`` with a truncated
-    pseudo-inverse of the ``6m × 6m`` Gram matrix.
+    pseudo-inverse of the ``6m × 6m`` Gram matrix.  A row whose residual is below
+    ``NEWTON_TOL`` takes no step, so its residual cannot change: only the rows still
+    iterating are recomputed (every operation is row by row, so the figures are the same
+    as recomputing the whole batch).
     """
     B, m, kc, _ = tw.shape
     n = m * kc
     res = np.full(B, np.inf)
+    theta = theta.copy()
+    g = g.copy()
+    rows = np.arange(B)  # rows still iterating
     for _ in range(iters):
-        J, gl = _limbs(tw, theta.reshape(B, m, kc))
-        r = _residual(gl, g)
-        res = np.abs(r).max(-1)
-        act = res >= NEWTON_TOL
+        if rows.size == 0:
+            break
+        J, gl = _limbs(tw[rows], theta[rows].reshape(len(rows), m, kc))
+        r = _residual(gl, g[rows])
+        res[rows] = np.abs(r).max(-1)
+        act = res[rows] >= NEWTON_TOL
         if not act.any():
             break
         A = _closure(J[act])
@@ -231,10 +239,9 @@ def _project(tw, theta, g, iters=NEWTON_ITERS):
         # every overconstrained hand has) and can drag Newton onto another branch
         y = np.linalg.pinv(G, rcond=1e-12, hermitian=True) @ r[act][..., None]
         dx = -(At @ y)[..., 0]
-        theta = theta.copy()
-        g = g.copy()
-        theta[act] += dx[:, :n]
-        g[act] = exp6_batch(dx[:, n:]) @ g[act]
+        rows = rows[act]
+        theta[rows] += dx[:, :n]
+        g[rows] = exp6_batch(dx[:, n:]) @ g[rows]
     return theta, g, res
 
 
