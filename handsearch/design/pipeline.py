@@ -425,6 +425,55 @@ def top_warning(counts: dict, top: int) -> str | None:
 
 
 # ------------------------------------------------------------------------------ run
+def _screen_stage(space: Space, tasks, total: int, ck: Path, pool, progress: bool):
+    """Stage 1: screen the chunks the checkpoint lacks (each written as it finishes), then
+    read every chunk back.  Returns the rows, the rows and candidates screened by this
+    invocation (a resumed run counts the checkpoint's apart) and the screen's wall time."""
+    from tqdm import tqdm
+
+    done = {t[1] for t in tasks if (ck / f"chunk-{t[1]:06d}.parquet").exists()}
+    todo = [t for t in tasks if t[1] not in done]
+    bar = tqdm(total=total, initial=sum(_task_size(t) for t in tasks if t[1] in done), unit="layout",
+               file=sys.stderr, disable=not progress, desc=f"screen {space.name}", dynamic_ncols=True)
+    t1 = time.perf_counter()
+    sizes = {t[1]: _task_size(t) for t in tasks}
+    screened_now = 0
+    for index, df in _map(pool, _screen_task, todo):
+        atomic_parquet(df, ck / f"chunk-{index:06d}.parquet")
+        screened_now += len(df)
+        bar.update(sizes[index])
+    bar.close()
+    t_screen = time.perf_counter() - t1
+    frames = [pd.read_parquet(ck / f"chunk-{t[1]:06d}.parquet") for t in tasks]
+    frames = [f for f in frames if len(f)]
+    df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(score.COLUMNS))
+    if space.sample is not None:
+        df = df.drop_duplicates("key", keep="first").reset_index(drop=True)
+    return df, screened_now, int(sum(sizes[t[1]] for t in todo)), t_screen
+
+
+def _write_top(ranked: pd.DataFrame, cat, space: Space, out: Path, top: int, seed: int, report: bool, ref) -> list:
+    """Stage 4: the hand files and drawings of the top, and the report's details of each row."""
+    details, hands = [], []
+    for _, r in ranked.head(top).iterrows():
+        rk = int(r["rank"])
+        hand = generate.build_hand(cat, [int(c) for c in str(r["choices"]).split()],
+                                   actuated=tuple(str(r["actuated"]).split()), name=f"{space.name}-rank-{rk:04d}")
+        header = (f"rank {rk} of {space.name} ({space.source}), seed {seed}\nkey {r['key']}\n"
+                  f"object DOF {r['object_dof']}, uncontrollable DOF {r['uncontrollable_dof']}, "
+                  f"primitives met: {r['primitives'] or 'none'}\nanalyse again: handsearch analyze hands/rank-{rk:04d}.yaml")
+        hands.append((rk, hand, header))
+        fig = f"figures/rank-{rk:04d}.png"
+        if report:
+            drawings.draw_hand(hand, out / fig, f"#{rk} {r['key']}")
+        d = dict(ref.final.get(r["key"]) or ref.judged.get(r["key"]) or {})
+        d.update(rank=rk, key=r["key"], figure=fig, hand=f"hands/rank-{rk:04d}.yaml", dexterity=r["dexterity"],
+                 stage=r["stage"], verified=bool(r["verified"]))
+        details.append(d)
+    tables.write_hands(hands, out)
+    return details
+
+
 def enumerate_space(
     space_path: str | Path,
     out: str | Path | None = None,
@@ -440,6 +489,10 @@ def enumerate_space(
     time_limit: float | None = None,
 ) -> RunSummary:
     """Run the whole pipeline (see the module docstring); returns the ranked table.
+
+    Stages: screen (:func:`_screen_stage`), refine (:class:`_Refiner`: the batched finite
+    test, the judge and the full analysis of the top), export (tables, the top's hand files
+    and drawings, the report, the manifest).
 
     ``judge_limit`` (layouts judged at most) and ``time_limit`` (seconds of refinement and
     full analysis, checked between batches) stop the refinement early: the counts then say
@@ -458,30 +511,9 @@ def enumerate_space(
     _prepare_checkpoint(ck, meta)
     t_cat = time.perf_counter() - t0
 
-    from tqdm import tqdm
-
-    done = {t[1] for t in tasks if (ck / f"chunk-{t[1]:06d}.parquet").exists()}
-    todo = [t for t in tasks if t[1] not in done]
-    bar = tqdm(total=total, initial=sum(_task_size(t) for t in tasks if t[1] in done), unit="layout",
-               file=sys.stderr, disable=not progress, desc=f"screen {space.name}", dynamic_ncols=True)
-    t1 = time.perf_counter()
     pool = _pool(jobs, space, cat, layout_timeout)
-    sizes = {t[1]: _task_size(t) for t in tasks}
-    screened_now = 0
     try:
-        for index, df in _map(pool, _screen_task, todo):
-            path = ck / f"chunk-{index:06d}.parquet"
-            atomic_parquet(df, path)
-            screened_now += len(df)
-            bar.update(sizes[index])
-        bar.close()
-        t_screen = time.perf_counter() - t1
-
-        frames = [pd.read_parquet(ck / f"chunk-{t[1]:06d}.parquet") for t in tasks]
-        frames = [f for f in frames if len(f)]
-        df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(score.COLUMNS))
-        if space.sample is not None:
-            df = df.drop_duplicates("key", keep="first").reset_index(drop=True)
+        df, screened_now, streamed_now, t_screen = _screen_stage(space, tasks, total, ck, pool, progress)
         t2 = time.perf_counter()
         ref = _Refiner(space, cat, df, ck, pool, jobs, seed, top, progress, judge_limit, time_limit)
         ranked = ref.run()
@@ -496,7 +528,7 @@ def enumerate_space(
         "raw": cat.raw, "candidates": int(sum(cat.segment_sizes)), "streamed": total,
         "unique": len(ranked) if limit is None and space.sample is None else None,
         "screened": len(ranked), "screened_now": screened_now,
-        "streamed_now": int(sum(sizes[t[1]] for t in todo)),
+        "streamed_now": streamed_now,
         "feasible": int(ranked["feasible"].sum()) if len(ranked) else 0,
         "full": int((ranked["stage"] == "full").sum()) if len(ranked) else 0,
         "reference_singular": int(ranked["reference_singular"].sum()) if len(ranked) else 0,
@@ -512,24 +544,7 @@ def enumerate_space(
     title = f"handsearch enumerate {space.name}"
     tables.write_tables(ranked, out)
     tables.write_markdown(ranked, out, title, counts, warning=warning)
-    details = []
-    hands = []
-    for _, r in ranked.head(top).iterrows():
-        rk = int(r["rank"])
-        hand = generate.build_hand(cat, [int(c) for c in str(r["choices"]).split()],
-                                   actuated=tuple(str(r["actuated"]).split()), name=f"{space.name}-rank-{rk:04d}")
-        header = (f"rank {rk} of {space.name} ({space.source}), seed {seed}\nkey {r['key']}\n"
-                  f"object DOF {r['object_dof']}, uncontrollable DOF {r['uncontrollable_dof']}, "
-                  f"primitives met: {r['primitives'] or 'none'}\nanalyse again: handsearch analyze hands/rank-{rk:04d}.yaml")
-        hands.append((rk, hand, header))
-        fig = f"figures/rank-{rk:04d}.png"
-        if report:
-            drawings.draw_hand(hand, out / fig, f"#{rk} {r['key']}")
-        d = dict(ref.final.get(r["key"]) or ref.judged.get(r["key"]) or {})
-        d.update(rank=rk, key=r["key"], figure=fig, hand=f"hands/rank-{rk:04d}.yaml", dexterity=r["dexterity"],
-                 stage=r["stage"], verified=bool(r["verified"]))
-        details.append(d)
-    tables.write_hands(hands, out)
+    details = _write_top(ranked, cat, space, out, top, seed, report, ref)
     if report:
         html.write_report(ranked, out, title, counts, details, warning=warning)
     t_export = time.perf_counter() - t3
@@ -539,7 +554,8 @@ def enumerate_space(
                "export_s": round(t_export, 3), "total_s": round(time.perf_counter() - t0, 3)}
     manifest = {
         "space": str(space_path), "space_name": space.name, "space_sha256": space.digest, "seed": seed,
-        "top": top, "limit": limit, "judge_limit": judge_limit, "time_limit": time_limit, "jobs": jobs, "chunk_size": chunk_size, "mode": "sample" if space.sample else "exhaustive",
+        "top": top, "limit": limit, "judge_limit": judge_limit, "time_limit": time_limit, "jobs": jobs,
+        "chunk_size": chunk_size, "mode": "sample" if space.sample else "exhaustive",
         "symmetries": [s.name for s in cat.symmetries], "counts": counts, "timings": timings,
         "versions": _versions(), "columns": list(ranked.columns),
         "rank_by": [str(k) for k in space.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),

@@ -627,80 +627,56 @@ def _pivot_greedy(piv, rb, b, a, idle, free, limb, target, ill):
     return np.where(pair_ok, cnt, -1), mask
 
 
-def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> ScreenResult:
-    """Screen figures of layouts ``L`` ``(B, m)`` (choice numbers) of catalog ``cat``.
-
-    ``seed`` seeds the generic-configuration steps (one generator per call: screen a
-    fixed chunk with a fixed seed for reproducible rows).
-    """
-    L = np.asarray(L, dtype=np.int64)
-    ca = choice_arrays(cat)
-    B, m = L.shape
-    kc = ca.kc
-    O = np.array([float(x) for x in cat.space.reference])
-    scale = _scale(ca, L, O)
-    tw = ca.tw[L].copy()
-    rot = ca.rot[L]
-    tw[..., 3:] = np.where(rot[..., None], tw[..., 3:] / scale[:, None, None, None], tw[..., 3:])
-    valid = ca.valid[L]
-    pol = cat.space.actuation
-
-    # reference pose: the Jacobians are the twists themselves
-    J0 = tw
+def _dexterity(J0: np.ndarray) -> np.ndarray:
+    """``σ_min⁺ / σ_max`` of the closure matrix at the reference (0 where it is zero)."""
     s0 = np.linalg.svd(_closure(J0), compute_uv=False)
     tol0 = RANK_TOL * np.maximum(1.0, s0[:, :1])
     live = s0 > tol0
     smin = np.where(live, s0, np.inf).min(-1)
-    dexterity = np.where(live.any(-1), np.where(np.isfinite(smin), smin, 0.0) / np.maximum(s0[:, 0], 1e-300), 0.0)
+    return np.where(live.any(-1), np.where(np.isfinite(smin), smin, 0.0) / np.maximum(s0[:, 0], 1e-300), 0.0)
 
-    # generic configuration
+
+def _walk(tw, valid, J0, rng, m: int, kc: int):
+    """Generic configurations: ``WALK`` seeded kernel steps projected back by Newton (halved
+    on failure), then up to ``EXTRA`` more where the walk ended on a singular locus.
+    Returns θ, g, converged and the limb Jacobians there."""
+    B = len(tw)
     theta = np.zeros((B, m * kc))
     g = np.broadcast_to(np.eye(4), (B, 4, 4)).copy()
     converged = np.ones(B, bool)
     J = J0.copy()
-    if perturb:
-        rng = np.random.default_rng(seed)
-        rows = np.arange(B)
-        for step in range(WALK + EXTRA):
-            if step >= WALK:
-                # walk on only where the walk ended on a singular locus of the closure
-                # manifold (as numeric.sample_configs does): Newton is drawn to those
-                rows = rows[_irregular(tw[rows], theta[rows], g[rows], J[rows], valid[rows], rng, m, kc)]
-                if not len(rows):
-                    break
-            d = _kernel_step(J[rows], valid[rows], rng, len(rows), m, kc)
-            pending = np.arange(len(rows))
-            for _shrink in range(SHRINK):  # as numeric.sample_configs: halve the step on failure
-                idx = rows[pending]
-                th1 = theta[idx] + d[pending, : m * kc]
-                g1 = exp6_batch(d[pending, m * kc :]) @ g[idx]
-                th1, g1, res = _project(tw[idx], th1, g1)
-                ok = res < 1e3 * NEWTON_TOL
-                theta[idx[ok]] = th1[ok]
-                g[idx[ok]] = g1[ok]
-                pending = pending[~ok]
-                if not len(pending):
-                    break
-                d[pending] /= 2
-            if step < WALK:  # an extra step that fails keeps the configuration reached
-                converged[rows[pending]] = False
-            J[rows], _ = _limbs(tw[rows], theta[rows].reshape(len(rows), m, kc))
+    rows = np.arange(B)
+    for step in range(WALK + EXTRA):
+        if step >= WALK:
+            # walk on only where the walk ended on a singular locus of the closure
+            # manifold (as numeric.sample_configs does): Newton is drawn to those
+            rows = rows[_irregular(tw[rows], theta[rows], g[rows], J[rows], valid[rows], rng, m, kc)]
+            if not len(rows):
+                break
+        d = _kernel_step(J[rows], valid[rows], rng, len(rows), m, kc)
+        pending = np.arange(len(rows))
+        for _shrink in range(SHRINK):  # as numeric.sample_configs: halve the step on failure
+            idx = rows[pending]
+            th1 = theta[idx] + d[pending, : m * kc]
+            g1 = exp6_batch(d[pending, m * kc :]) @ g[idx]
+            th1, g1, res = _project(tw[idx], th1, g1)
+            ok = res < 1e3 * NEWTON_TOL
+            theta[idx[ok]] = th1[ok]
+            g[idx[ok]] = g1[ok]
+            pending = pending[~ok]
+            if not len(pending):
+                break
+            d[pending] /= 2
+        if step < WALK:  # an extra step that fails keeps the configuration reached
+            converged[rows[pending]] = False
+        J[rows], _ = _limbs(tw[rows], theta[rows].reshape(len(rows), m, kc))
+    return theta, g, converged, J
 
-    if pol.policy == "budget":
-        act, ill, _ = _budget(J, ca.actuable[L], pol.max)
-    else:
-        act, ill = ca.actuated[L], np.zeros(B, bool)
-    cfg, obj, idle, unc, _, F, rF = _dims(J, valid, act)
-    if perturb:
-        rcfg, robj, ridle, runc, rJ0, F0, rF0 = _dims(J0, valid, act)
-    else:
-        rcfg, robj, ridle, runc = cfg, obj, idle, unc
-        rJ0, F0, rF0 = linalg.batch_rank(np.swapaxes(J0, -1, -2)), F, rF
-    ref_sing = (cfg != rcfg) | (obj != robj) | (idle != ridle) | (unc != runc)
-    # uncontrollable twists for the primitives: at the reference when it is regular
-    F = np.where(ref_sing[:, None, None, None], F, F0)
-    rF = np.where(ref_sing[:, None], rF, rF0)
 
+def _first_order_primitives(ca: ChoiceArrays, scale, J0, rJ0, F, rF) -> np.ndarray:
+    """``(B, n_primitives)``: each primitive's tangent lies in every limb's twist span at the
+    reference, and meets the uncontrollable twists ``F`` only in 0 (first order)."""
+    B, m, kc, _ = J0.shape
     npr = len(ca.prim_basis)
     prims = np.zeros((B, npr), bool)
     if npr:
@@ -724,6 +700,53 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> 
         ov = _intersection(Fr, rFr, ext, np.tile(rP, B)).reshape(B, npr)
         prims = tangent & (ov == 0) & (rP > 0)[None, :]
 
+    return prims
+
+
+def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> ScreenResult:
+    """Screen figures of layouts ``L`` ``(B, m)`` (choice numbers) of catalog ``cat``.
+
+    ``seed`` seeds the generic-configuration steps (one generator per call: screen a
+    fixed chunk with a fixed seed for reproducible rows).
+    """
+    L = np.asarray(L, dtype=np.int64)
+    ca = choice_arrays(cat)
+    B, m = L.shape
+    kc = ca.kc
+    O = np.array([float(x) for x in cat.space.reference])
+    scale = _scale(ca, L, O)
+    tw = ca.tw[L].copy()
+    rot = ca.rot[L]
+    tw[..., 3:] = np.where(rot[..., None], tw[..., 3:] / scale[:, None, None, None], tw[..., 3:])
+    valid = ca.valid[L]
+    pol = cat.space.actuation
+
+    # reference pose: the Jacobians are the twists themselves
+    J0 = tw
+    dexterity = _dexterity(J0)
+    # generic configuration
+    if perturb:
+        theta, g, converged, J = _walk(tw, valid, J0, np.random.default_rng(seed), m, kc)
+    else:
+        theta = np.zeros((B, m * kc))
+        g = np.broadcast_to(np.eye(4), (B, 4, 4)).copy()
+        converged, J = np.ones(B, bool), J0.copy()
+    if pol.policy == "budget":
+        act, ill, _ = _budget(J, ca.actuable[L], pol.max)
+    else:
+        act, ill = ca.actuated[L], np.zeros(B, bool)
+    cfg, obj, idle, unc, _, F, rF = _dims(J, valid, act)
+    if perturb:
+        rcfg, robj, ridle, runc, rJ0, F0, rF0 = _dims(J0, valid, act)
+    else:
+        rcfg, robj, ridle, runc = cfg, obj, idle, unc
+        rJ0, F0, rF0 = linalg.batch_rank(np.swapaxes(J0, -1, -2)), F, rF
+    ref_sing = (cfg != rcfg) | (obj != robj) | (idle != ridle) | (unc != runc)
+    # uncontrollable twists for the primitives: at the reference when it is regular
+    F = np.where(ref_sing[:, None, None, None], F, F0)
+    rF = np.where(ref_sing[:, None], rF, rF0)
+
+    prims = _first_order_primitives(ca, scale, J0, rJ0, F, rF)
     return ScreenResult(
         object_dof=obj, uncontrollable_dof=unc, idle_dof=idle, config_dof=cfg,
         ref_object_dof=robj, ref_uncontrollable_dof=runc, ref_idle_dof=ridle,
