@@ -18,7 +18,7 @@ Stages:
      batched finite test (:mod:`handsearch.design.finite`), which clears first-order false
      positives in bulk (``stage = 'finite-screen'``);
    * then the unjudged rows of the top get the numeric judge (generic figures and finite
-     primitive checks, ``stage = 'verified'``; cached in ``OUT/checkpoint/verify/``).
+     primitive checks, ``stage = 'verified'``; cached in ``OUT/checkpoint/judge/``).
 
    A row only moves down when tested or judged, and each pass tests or judges at least one
    row, so the loop ends with ``top_stable: true`` unless ``judge_limit`` or
@@ -248,7 +248,7 @@ class _Refiner:
     """Stage 3 of the module docstring: rank, clear in bulk, judge in rank order, analyse the top.
 
     Holds the run's screen table and updates it in place as rows are tested (the batched
-    finite test), judged (:func:`score.full_scores`, cached in ``checkpoint/verify/``) and
+    finite test), judged (:func:`score.full_scores`, cached in ``checkpoint/judge/``) and
     analysed in full (``checkpoint/full/``).  Every decision depends only on the rows, the
     seed and the limits, never on ``jobs`` (a time limit makes a run depend on the clock).
     """
@@ -269,7 +269,7 @@ class _Refiner:
         # the screen's order, once; refinement re-ranks only a window at its front
         self.order = pd.Index(self.base["key"]).get_indexer(self.rank_all()["key"])
         self.w = min(max(WINDOW, 64 * top), len(self.order))
-        for stage in ("verify", "full"):
+        for stage in ("judge", "full"):
             (ck / stage).mkdir(exist_ok=True)
 
     # -- pieces
@@ -316,7 +316,7 @@ class _Refiner:
         self.timings["finite_s"] += time.perf_counter() - t
 
     def judge(self, keys: list[str], stage: str, store: dict, bar) -> None:
-        """The judge (``verify``) or the full analysis (``full``) of ``keys``, cached; applied to the table."""
+        """The judge stage (rows become ``verified``) or the full analysis (``full``) of ``keys``, cached; applied to the table."""
         t = time.perf_counter()
         fresh = []
         for k in keys:
@@ -344,7 +344,7 @@ class _Refiner:
 
         top, ranked = self.top, self.rank()
         bar = tqdm(total=min(top, len(ranked)), unit="layout", file=sys.stderr, disable=not self.progress,
-                   desc=f"verify top {self.space.name}", dynamic_ncols=True)
+                   desc=f"judge top {self.space.name}", dynamic_ncols=True)
         nb = FINITE_BATCH
         while True:
             head = ranked.head(top)
@@ -367,7 +367,7 @@ class _Refiner:
                     need = need[: self.judge_limit - len(self.judged)]
                 bar.total = max(bar.total, len(self.judged) + len(need))
                 log.info("judging %d layout(s) entering the top %d (%d judged so far)", len(need), top, len(self.judged))
-                self.judge(need, "verify", self.judged, bar)
+                self.judge(need, "judge", self.judged, bar)
             ranked = self.rank()
         bar.set_description(f"full analysis {self.space.name}")
         keys = [k for k in ranked.head(top)["key"] if k in self.judged and self.judged[k].get("stage") != "failed"]
