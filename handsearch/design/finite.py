@@ -50,7 +50,7 @@ import numpy as np
 from handsearch.core.batched import exp6_batch
 from handsearch.core.tolerances import RANK_TOL
 from handsearch.design.generate import Catalog
-from handsearch.design.screen import _scale, choice_arrays
+from handsearch.design.screen import choice_arrays, scaled_twists
 from handsearch.engine import check, numeric
 
 __all__ = ["DIRECTIONS", "REFUTE_FACTOR", "finite_refuted"]
@@ -108,12 +108,7 @@ def finite_refuted(
     if B == 0 or npr == 0:
         return out
     m, kc = L.shape[1], ca.kc
-    O = np.array([float(x) for x in cat.space.reference])
-    scale = _scale(ca, L, O)
-    tw = ca.tw[L].copy()
-    rot = ca.rot[L]
-    tw[..., 3:] = np.where(rot[..., None], tw[..., 3:] / scale[:, None, None, None], tw[..., 3:])
-    valid = ca.valid[L]
+    tw, scale, valid = scaled_twists(cat, ca, L)
     tw *= valid[..., None]
     t0 = check.SCALES[0] * np.clip(3.0 * _conditioning(tw, valid), check.MIN_FACTOR, 1.0)
     tol = REFUTE_FACTOR * np.array([check._tol(t) for t in t0])

@@ -77,6 +77,7 @@ __all__ = [
     "ChoiceArrays",
     "ScreenResult",
     "choice_arrays",
+    "scaled_twists",
     "screen",
 ]
 
@@ -385,6 +386,20 @@ def _rename(name: str, finger: int) -> str:
     """Coordinate names of choice arrays are built for finger 1 (``A1.2``): renumber."""
     base, _, sub = name.partition(".")
     return f"{base[:-1]}{finger}" + (f".{sub}" if sub else "")
+
+
+def scaled_twists(cat: Catalog, ca: ChoiceArrays, L: np.ndarray):
+    """The layouts' padded limb twists in scaled units, their length scales and the valid mask.
+
+    Rotations' linear parts are divided by each layout's length scale (translations stay
+    unit), as :func:`handsearch.engine.numeric.build` does for one hand.
+    """
+    O = np.array([float(x) for x in cat.space.reference])
+    scale = _scale(ca, L, O)
+    tw = ca.tw[L].copy()
+    rot = ca.rot[L]
+    tw[..., 3:] = np.where(rot[..., None], tw[..., 3:] / scale[:, None, None, None], tw[..., 3:])
+    return tw, scale, ca.valid[L]
 
 
 def _scale(ca: ChoiceArrays, L: np.ndarray, O: np.ndarray) -> np.ndarray:
@@ -713,12 +728,7 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> 
     ca = choice_arrays(cat)
     B, m = L.shape
     kc = ca.kc
-    O = np.array([float(x) for x in cat.space.reference])
-    scale = _scale(ca, L, O)
-    tw = ca.tw[L].copy()
-    rot = ca.rot[L]
-    tw[..., 3:] = np.where(rot[..., None], tw[..., 3:] / scale[:, None, None, None], tw[..., 3:])
-    valid = ca.valid[L]
+    tw, scale, valid = scaled_twists(cat, ca, L)
     pol = cat.space.actuation
 
     # reference pose: the Jacobians are the twists themselves
