@@ -22,15 +22,18 @@ import argparse
 import sys
 
 from handsearch import __version__
-from handsearch.cli import bench, bench_search, hand, urdf
-from handsearch.cli import enumerate as enumerate_cmd
-from handsearch.cli import search as search_cmd
 from handsearch.cli.runner import run_guarded
 
 __all__ = ["build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
+    # the command modules are imported here, not with the package, so that each can also
+    # run on its own (``python -m handsearch.cli.bench``) without being imported twice
+    from handsearch.cli import bench, bench_search, hand, urdf
+    from handsearch.cli import enumerate as enumerate_cmd
+    from handsearch.cli import search as search_cmd
+
     p = argparse.ArgumentParser(
         prog="handsearch",
         description="What can an object held in a robot hand's fingertips do? "

@@ -343,11 +343,9 @@ def run(args) -> int:
 
 
 def main(argv=None) -> int:
-    from handsearch.cli.runner import run_guarded
+    from handsearch.cli.runner import standalone
 
-    p = argparse.ArgumentParser(prog="handsearch bench")
-    _arguments(p)
-    return run_guarded(run, p.parse_args(argv))
+    return standalone("handsearch bench", _arguments, run, argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 
 from handsearch.design import pipeline
@@ -78,13 +77,9 @@ def run(args) -> int:
 
 def main(argv=None) -> int:
     """Stand-alone entry: ``python -m handsearch.cli.enumerate SPACE [...]``."""
-    from handsearch.cli.runner import run_guarded
+    from handsearch.cli.runner import standalone
 
-    p = argparse.ArgumentParser(prog="handsearch enumerate")
-    _arguments(p)
-    args = p.parse_args(argv)
-    logging.basicConfig(level=logging.WARNING, format="%(message)s")
-    return run_guarded(run, args)
+    return standalone("handsearch enumerate", _arguments, run, argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -7,7 +7,6 @@ The work is done by :func:`handsearch.design.optimise.search` and
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 
 from handsearch.errors import HandsearchError
@@ -96,13 +95,9 @@ def run_report(args) -> int:
 
 def main(argv=None) -> int:
     """Stand-alone entry: ``python -m handsearch.cli.search SPACE [...]``."""
-    from handsearch.cli.runner import run_guarded
+    from handsearch.cli.runner import standalone
 
-    p = argparse.ArgumentParser(prog="handsearch search")
-    _search_arguments(p)
-    args = p.parse_args(argv)
-    logging.basicConfig(level=logging.WARNING, format="%(message)s")
-    return run_guarded(run_search, args)
+    return standalone("handsearch search", _search_arguments, run_search, argv)
 
 
 if __name__ == "__main__":  # pragma: no cover
