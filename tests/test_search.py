@@ -22,7 +22,7 @@ from handsearch.design import generate
 from handsearch.design.optimise import objective_values, search
 from handsearch.design.params import search_plan, suggest_layout
 from handsearch.design.space import load_space, loads
-from handsearch.design.storage import mask_url
+from handsearch.design.storage import DRAWN_ATTR, REDRAWN_ATTR, mask_url, open_storage
 
 QS = "search_spaces/quickstart.yaml"
 ARGS = {"trials": 40, "seed": 3, "top": 1, "batch": 8}
@@ -247,33 +247,42 @@ def test_two_workers_on_postgres_and_a_killed_worker_is_retried(postgres, tmp_pa
     # worker A is killed with trials in flight; B and C then finish the study
     a = _proc(args)
     deadline = time.time() + 120
-    study = None
-    while time.time() < deadline:
+    storage = study = None
+    while time.time() < deadline and a.poll() is None:
         time.sleep(0.3)
         try:
-            study = optuna.load_study(study_name="night1", storage=postgres)
-        except KeyError:
+            # worker A may be creating the tables right now: open_storage waits that out
+            storage = storage or open_storage(postgres, tmp_path / "probe").storage
+            study = optuna.load_study(study_name="night1", storage=storage)
+        except KeyError:  # the study is not created yet
             continue
         if any(t.state == optuna.trial.TrialState.RUNNING for t in study.trials):
             break
     a.send_signal(signal.SIGKILL)
     a.wait()
+    assert study is not None, "worker A never created the study"
     killed = {t.number for t in study.trials if t.state == optuna.trial.TrialState.RUNNING}
+    drawn = {t.number for t in study.trials if t.state == optuna.trial.TrialState.RUNNING and t.user_attrs.get(DRAWN_ATTR)}
     assert killed
     ps = [_proc(args), _proc(args)]
     for p in ps:
         assert p.wait(timeout=300) == 0, p.stderr.read().decode()
     trials = optuna.load_study(study_name="night1", storage=postgres).trials
+    table = "\n".join(f"{t.number} {t.state.name} slot={t.user_attrs.get('hs:slot')} "
+                      f"retry_of={t.system_attrs.get('failed_trial', t.user_attrs.get('hs:retry_of'))} "
+                      f"over_cap={t.user_attrs.get('over_cap')} key={t.user_attrs.get('key')}" for t in trials)
     done = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
-    assert len(done) == 40
+    assert len(done) == 40, table
     failed = {t.number for t in trials if t.state == optuna.trial.TrialState.FAIL and not t.user_attrs.get("over_cap")}
-    assert failed == killed  # the stale trials, failed by the heartbeat check ...
+    assert failed == killed, table  # the stale trials, failed by the heartbeat check ...
     retried = {t.system_attrs.get("failed_trial") for t in done} - {None}
-    assert retried == killed  # ... and retried, each to completion
+    redrawn = {t.number for t in trials if t.user_attrs.get(REDRAWN_ATTR)}
+    # ... and retried, each to completion; one killed before it held a heartbeat and a
+    # worker (a few milliseconds after it was asked) has its slot drawn afresh instead
+    assert retried and drawn <= retried and retried | redrawn == killed and not retried & redrawn, table
     assert len({t.system_attrs["hs:worker"] for t in done}) >= 2
-    assert "night1" not in mask_url(postgres) or True
     text = (tmp_path / "pg" / "manifest.json").read_text()
-    assert "hs@" not in text  # the storage URL is masked
+    assert "hs@" not in text and mask_url(postgres) in text  # the storage URL is recorded, masked
 
 
 # --------------------------------------------------------------------------- errors

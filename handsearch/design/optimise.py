@@ -65,6 +65,7 @@ from handsearch.design.screen import screen
 from handsearch.design.space import Space, load_space
 from handsearch.design.storage import (
     DRAWN_ATTR,
+    REDRAWN_ATTR,
     RETRY_ATTR,
     SLOT_ATTR,
     WORKER_ATTR,
@@ -450,6 +451,7 @@ def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, bat
                     rows[key] = t.user_attrs["row"]
             asked: list[tuple[optuna.Trial, Layout]] = []
             plan_asks = [None] * waiting + fresh_slots  # queued trials first (optuna pops them first)
+            capped = False
             ta = time.perf_counter()
             for slot in plan_asks:
                 if slot is not None:  # one sampler per slot: a draw depends on the completed trials only
@@ -466,9 +468,14 @@ def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, bat
                     tr.set_user_attr("over_cap", True)  # another worker took the last places
                     study.tell(tr, state=TrialState.FAIL)
                     hb.remove(tr._trial_id)
+                    capped = True
                     break
                 asked.append((tr, suggest_layout(tr, plan)))
                 tr.set_user_attr(DRAWN_ATTR, True)  # a killed trial is queued again only when drawn
+            if capped and not asked and not others:  # every place is held by a trial that will not run here
+                log.warning("the study holds its %d places (some by trials that failed and were not retried): "
+                            "stopping with %d complete", trials, c)
+                break
             asked.sort(key=lambda a: a[0].user_attrs[SLOT_ATTR])
             tb = time.perf_counter()
             spent["ask_s"] += tb - ta
@@ -537,11 +544,42 @@ def _top_keys(sp: Space, rows: dict, top: int) -> list[str]:
     return list(df.head(top)["key"])
 
 
+def _root(t, by_number: dict) -> int:
+    """The number of the first trial of ``t``'s retry chain (``t`` itself when not a retry)."""
+    seen = set()
+    while t.number not in seen:
+        seen.add(t.number)
+        first = t.system_attrs.get("failed_trial", t.user_attrs.get(RETRY_ATTR))
+        if first is None or first not in by_number:
+            return t.number
+        t = by_number[first]
+    return t.number
+
+
 def _over_cap(study, tr, cap: int) -> bool:
-    """The study-wide trial cap: ``tr`` is beyond it when ``cap`` trials that come before it
-    (by number) are complete or running."""
-    live = (TrialState.COMPLETE, TrialState.RUNNING)
-    return sum(1 for t in study.get_trials(deepcopy=False, states=live) if t.number < tr.number) >= cap
+    """The study-wide trial cap: ``tr`` is beyond it when ``cap`` *places* that come before
+    its own are taken.
+
+    A place is a trial's retry chain, numbered by its first trial: a retry takes the place of
+    the trial it repeats (so a worker killed mid-trial has its trials retried even when other
+    workers asked fresh trials meanwhile), and a trial failed as stale holds its place until
+    its retry is queued.  Trials failed over the cap, or failed to be drawn afresh
+    (:data:`~handsearch.design.storage.REDRAWN_ATTR`), hold none.
+    """
+    everything = study.get_trials(deepcopy=False)
+    by_number = {t.number: t for t in everything}
+    mine = _root(by_number.get(tr.number, tr), by_number)
+    held = set()
+    for t in everything:
+        if t.number == tr.number:
+            continue
+        if t.state == TrialState.FAIL and (t.user_attrs.get("over_cap") or t.user_attrs.get(REDRAWN_ATTR)):
+            continue
+        if t.state in (TrialState.COMPLETE, TrialState.RUNNING, TrialState.WAITING, TrialState.FAIL):
+            r = _root(t, by_number)
+            if r < mine:
+                held.add(r)
+    return len(held) >= cap
 
 
 def _params_by_key(done) -> dict[str, dict]:

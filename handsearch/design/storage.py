@@ -38,13 +38,14 @@ from optuna.trial import TrialState
 
 from handsearch.errors import HandsearchError
 
-__all__ = ["DRAWN_ATTR", "RETRY_ATTR", "SLOT_ATTR", "WORKER_ATTR", "FlockLock", "Heartbeat", "Store", "mask_url", "open_storage", "recover_stale"]
+__all__ = ["DRAWN_ATTR", "REDRAWN_ATTR", "RETRY_ATTR", "SLOT_ATTR", "WORKER_ATTR", "FlockLock", "Heartbeat", "Store", "mask_url", "open_storage", "recover_stale"]
 
 log = logging.getLogger(__name__)
 WORKER_ATTR = "hs:worker"  #: trial system attribute: the id of the worker that asked it
 RETRY_ATTR = "hs:retry_of"  #: trial user attribute: the number of the stale trial it repeats
 SLOT_ATTR = "hs:slot"  #: trial user attribute: its logical number (batch · size + position)
 DRAWN_ATTR = "hs:drawn"  #: trial user attribute: every parameter of its layout was drawn
+REDRAWN_ATTR = "hs:redrawn"  #: trial user attribute: failed as stale, its slot drawn afresh (not retried)
 ORPHAN_AGE = 60.0  #: seconds after which a running trial that never named its worker is stale
 _RDB = ("postgresql", "mysql", "sqlite", "oracle", "mssql")
 
@@ -221,6 +222,8 @@ def recover_stale(study: optuna.Study, st: Store) -> int:
         elif st.journal is None or _alive(st, w):
             continue
         try:
+            if not t.user_attrs.get(DRAWN_ATTR):  # its slot is drawn afresh: it holds no place
+                study._storage.set_trial_user_attr(t._trial_id, REDRAWN_ATTR, True)
             if not study._storage.set_trial_state_values(t._trial_id, state=TrialState.FAIL):
                 continue
         except optuna.exceptions.UpdateFinishedTrialError:
