@@ -156,7 +156,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from handsearch.design.optimise import SAMPLERS
+    from handsearch.design.samplers import SAMPLERS
 
     samplers = tuple(args.sampler or ["tpe"])
     for s in samplers:

@@ -37,7 +37,8 @@ def add_parser(subparsers) -> None:
 
 
 def _search_arguments(p: argparse.ArgumentParser) -> None:
-    from handsearch.design.optimise import BATCH, SAMPLERS
+    from handsearch.design.optimise import BATCH
+    from handsearch.design.samplers import SAMPLERS
 
     p.add_argument("space", help="design-space file (.yaml or .toml)")
     p.add_argument("--trials", type=int, default=None,
@@ -58,7 +59,8 @@ def _search_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_search(args) -> int:
     """Run ``search`` from parsed arguments; prints a summary, returns the exit code."""
-    from handsearch.design.optimise import SAMPLERS, search
+    from handsearch.design.optimise import search
+    from handsearch.design.samplers import SAMPLERS
 
     if args.sampler not in SAMPLERS:
         raise HandsearchError(f"--sampler: unknown sampler {args.sampler!r} (expected one of {', '.join(SAMPLERS)})")

@@ -48,7 +48,6 @@ import math
 import re
 import sys
 import time
-import warnings
 import zlib
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -61,6 +60,7 @@ from optuna.trial import TrialState
 
 from handsearch.design import score
 from handsearch.design.params import Layout, Plan, layout_catalog, search_plan, suggest_layout
+from handsearch.design.samplers import SAMPLERS, FitCache, make_sampler
 from handsearch.design.screen import screen
 from handsearch.design.space import Space, load_space
 from handsearch.design.storage import (
@@ -90,7 +90,6 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 BATCH = 16  #: trials asked per batch (never depends on --jobs)
-SAMPLERS = ("tpe", "nsga2", "random", "gp")
 CONFIG_ATTR = "handsearch"  #: study user attribute: what must match to continue a study
 
 
@@ -170,26 +169,6 @@ def _constraints(space: Space, row: dict) -> dict[str, float]:
     if not c.allow_reference_singular:
         out["allow_reference_singular"] = float(bool(row["reference_singular"]))
     return out
-
-
-def make_sampler(name: str, seed: int) -> optuna.samplers.BaseSampler:
-    """The sampler ``name`` (one of :data:`SAMPLERS`) seeded with ``seed``."""
-    if name == "tpe":
-        with warnings.catch_warnings():  # group and multivariate are "experimental" in optuna
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            return optuna.samplers.TPESampler(multivariate=True, group=True, seed=seed, constant_liar=False)
-    if name == "nsga2":
-        return optuna.samplers.NSGAIISampler(seed=seed)
-    if name == "random":
-        return optuna.samplers.RandomSampler(seed=seed)
-    if name == "gp":
-        try:
-            import torch  # noqa: F401
-        except ImportError:
-            raise HandsearchError("--sampler gp: optuna's GPSampler needs torch (pip install torch); "
-                                  "use tpe, nsga2 or random") from None
-        return optuna.samplers.GPSampler(seed=seed)
-    raise HandsearchError(f"--sampler: unknown sampler {name!r} (expected one of {', '.join(SAMPLERS)})")
 
 
 def _slot_seed(seed: int, slot: int, others: int) -> int:
@@ -418,6 +397,7 @@ def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, bat
     from tqdm import tqdm
 
     spent = {"ask_s": 0.0, "screen_s": 0.0, "judge_s": 0.0, "tell_s": 0.0}
+    fits = FitCache()  # the batch's samplers share one fit of the completed trials
 
     rows, _, n_done = distinct_rows(study)
     designs: dict[str, tuple] = {}
@@ -455,7 +435,7 @@ def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, bat
             ta = time.perf_counter()
             for slot in plan_asks:
                 if slot is not None:  # one sampler per slot: a draw depends on the completed trials only
-                    study.sampler = make_sampler(sampler, _slot_seed(seed, slot, others))
+                    study.sampler = make_sampler(sampler, _slot_seed(seed, slot, others), fits)
                 tr = study.ask()
                 hb.add(tr._trial_id)  # first the heartbeat, then the worker's name (see recover_stale)
                 study._storage.set_trial_system_attr(tr._trial_id, WORKER_ATTR, st.worker)

@@ -1,0 +1,147 @@
+"""The samplers of ``handsearch search``, and one fit of TPE shared by a batch of asks.
+
+:func:`make_sampler` builds the sampler a search asks with.  The search makes a fresh one,
+seeded from ``(seed, slot)``, for every trial of a batch (:mod:`handsearch.design.optimise`),
+so that a draw depends only on the trials completed before the batch.  Optuna's TPE then
+redoes, for every ask, the work that depends only on those trials: the group decomposition
+of the search space (a pass over every trial), the split of the trials into good and bad
+(a sort, and the constraints of every trial, once per parameter group) and the Parzen
+estimators of every group.  On ``two_finger`` (about 40 parameter groups) that was 250 ms
+per ask after 800 trials, ten times the cost of screening the layout.
+
+:class:`BatchTPESampler` is optuna's TPE with that work held in a :class:`FitCache` that
+the samplers of one search share: the fit is computed once per set of completed trials and
+reused by every ask until a trial completes.  Only the draw (the candidates and the
+acquisition function) uses the sampler's own random state, so the draws are the same as an
+uncached sampler's with the same seed, parameter for parameter
+(``tests/test_samplers.py`` checks it).
+
+Examples
+--------
+>>> import optuna
+>>> optuna.logging.set_verbosity(optuna.logging.WARNING)
+>>> cache, study = FitCache(), optuna.create_study()
+>>> for b in range(6):                      # batches of 4 asks, as the search asks them
+...     asked = []
+...     for i in range(4):
+...         study.sampler = make_sampler("tpe", seed=4 * b + i, cache=cache)
+...         asked.append(study.ask())
+...         _ = asked[-1].suggest_float("x", -1, 1)
+...     for t in asked:
+...         _ = study.tell(t, t.params["x"] ** 2)
+>>> cache.fits, cache.reused   # after the 10 random start-up trials: one fit per batch, reused by 3 asks
+(12, 36)
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import optuna
+from optuna.samplers._tpe.sampler import _split_trials
+from optuna.trial import TrialState
+
+from handsearch.errors import HandsearchError
+
+__all__ = ["SAMPLERS", "BatchTPESampler", "FitCache", "make_sampler"]
+
+SAMPLERS = ("tpe", "nsga2", "random", "gp")
+_STATES = (TrialState.COMPLETE, TrialState.PRUNED)
+
+
+class FitCache:
+    """What TPE fits from the completed trials, kept for the asks that see the same trials.
+
+    Holds the entries of one set of completed trials; a new set drops them.  The set is
+    keyed by its size: a study's completed (or pruned) trials never change state again, so
+    of two sets seen by one search the later holds the earlier, and equal sizes mean equal
+    sets.  Use one cache per study.  ``fits`` counts the entries computed, ``reused`` the
+    ones served again.
+    """
+
+    def __init__(self) -> None:
+        self._key: tuple | None = None
+        self._entries: dict[Any, Any] = {}
+        self.fits = 0
+        self.reused = 0
+
+    def get(self, trials, what, compute):
+        """The entry ``what`` for the completed ``trials``, computed by ``compute()`` once."""
+        key = len(trials)
+        if key != self._key:
+            self._key, self._entries = key, {}
+        if what in self._entries:
+            self.reused += 1
+            return self._entries[what]
+        self.fits += 1
+        value = self._entries[what] = compute()
+        return value
+
+
+class BatchTPESampler(optuna.samplers.TPESampler):
+    """Optuna's TPE (grouped, multivariate, no constant liar) with its fit in a :class:`FitCache`.
+
+    Only ``constant_liar=False`` is supported: the fit then depends on the completed trials
+    alone (running trials are not part of it), which is what makes it shareable.
+    """
+
+    def __init__(self, *args, cache: FitCache | None = None, **kwargs) -> None:
+        if kwargs.get("constant_liar"):
+            raise ValueError("BatchTPESampler: the constant liar makes a fit depend on running trials")
+        super().__init__(*args, **kwargs)
+        self._cache = cache if cache is not None else FitCache()
+
+    def _completed(self, study):
+        return study._get_trials(deepcopy=False, states=_STATES, use_cache=True)
+
+    def infer_relative_search_space(self, study, trial):
+        def compute():
+            space = super(BatchTPESampler, self).infer_relative_search_space(study, trial)
+            return space, self._search_space_group
+
+        space, group = self._cache.get(self._completed(study), "space", compute)
+        self._search_space_group = group  # only read (iterated) by sample_relative
+        return dict(space)
+
+    def _sample(self, study, trial, search_space):
+        trials = self._completed(study)
+        if self._gamma is None:
+            self._gamma = optuna.samplers._tpe.sampler.default_gamma if len(study.directions) <= 1 \
+                else optuna.samplers._tpe.sampler.default_gamma_multiobjective
+        below, above = self._cache.get(trials, "split", lambda: _split_trials(study, trials, self._gamma(len(trials))))
+        names = tuple((k, repr(v)) for k, v in search_space.items())
+        mpe_below, mpe_above = self._cache.get(trials, ("parzen", names), lambda: (
+            self._build_parzen_estimator(study, search_space, below, handle_below=True),
+            self._build_parzen_estimator(study, search_space, above, handle_below=False)))
+        samples = mpe_below.sample(self._rng.rng, self._n_ei_candidates)
+        acq = self._compute_acquisition_func(samples, mpe_below, mpe_above)
+        ret = optuna.samplers.TPESampler._compare(samples, acq)
+        for name, dist in search_space.items():
+            ret[name] = dist.to_external_repr(ret[name])
+        return ret
+
+
+def make_sampler(name: str, seed: int, cache: FitCache | None = None) -> optuna.samplers.BaseSampler:
+    """The sampler ``name`` (one of :data:`SAMPLERS`) seeded with ``seed``.
+
+    ``tpe`` is grouped multivariate TPE (:class:`BatchTPESampler`; give the samplers of one
+    search the same ``cache``), ``nsga2`` NSGA-II, ``random`` uniform draws, ``gp`` optuna's
+    Gaussian-process sampler (it needs ``torch``).
+    """
+    if name == "tpe":
+        with warnings.catch_warnings():  # group and multivariate are "experimental" in optuna
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            return BatchTPESampler(multivariate=True, group=True, seed=seed, constant_liar=False, cache=cache)
+    if name == "nsga2":
+        return optuna.samplers.NSGAIISampler(seed=seed)
+    if name == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    if name == "gp":
+        try:
+            import torch  # noqa: F401
+        except ImportError:
+            raise HandsearchError("--sampler gp: optuna's GPSampler needs torch (pip install torch); "
+                                  "use tpe, nsga2 or random") from None
+        return optuna.samplers.GPSampler(seed=seed)
+    raise HandsearchError(f"--sampler: unknown sampler {name!r} (expected one of {', '.join(SAMPLERS)})")
