@@ -113,24 +113,26 @@ def finite_refuted(
     t0 = check.SCALES[0] * np.clip(3.0 * _conditioning(tw, valid), check.MIN_FACTOR, 1.0)
     tol = REFUTE_FACTOR * np.array([check._tol(t) for t in t0])
     todo = np.ones((B, npr), bool) if mask is None else np.asarray(mask, bool)
+    todo &= np.array([len(b) > 0 for b in ca.prim_basis])[None, :]
+    # the judge's sample directions of each primitive (check.contained_in_motion draws them so)
+    dirs = {}
     for k, basis in enumerate(ca.prim_basis):
-        rows = np.flatnonzero(todo[:, k])
-        n = len(basis)
-        if n == 0 or not len(rows):
-            continue
-        # the judge's sample directions (check.contained_in_motion draws them so)
         rng = np.random.default_rng(seed)
-        dirs = [rng.standard_normal(n) for _ in range(directions)]
-        P = _scaled_basis(basis, scale[rows])  # (b, n, 6)
-        cand = np.arange(len(rows))
-        for c in dirs:
-            if not len(cand):
-                break
-            c = c / np.linalg.norm(c)
-            g = _fk(P[cand], t0[rows[cand], None] * c)  # (b, 4, 4)
-            res = numeric.solve_limbs(tw[rows[cand]].reshape(-1, kc, 6), np.repeat(g, m, axis=0))[1]
-            res = res.reshape(len(cand), m).max(1)
-            hit = res > tol[rows[cand]]
-            out[rows[cand[hit]], k] = True
-            cand = cand[~hit]
+        dirs[k] = [c / np.linalg.norm(c) for c in (rng.standard_normal(len(basis)) for _ in range(directions))]
+    # one solver call per direction for every (row, primitive) pair still standing: rows are
+    # independent in the solver, and a pair once refuted needs no further direction
+    for d in range(directions):
+        pairs = [(np.flatnonzero(todo[:, k] & ~out[:, k]), k) for k in range(npr)]
+        pairs = [(rows, k) for rows, k in pairs if len(rows)]
+        if not pairs:
+            break
+        g = np.concatenate([_fk(_scaled_basis(ca.prim_basis[k], scale[rows]), t0[rows, None] * dirs[k][d])
+                            for rows, k in pairs])
+        rows_all = np.concatenate([rows for rows, _ in pairs])
+        res = numeric.solve_limbs(tw[rows_all].reshape(-1, kc, 6), np.repeat(g, m, axis=0))[1]
+        hit = res.reshape(len(rows_all), m).max(1) > tol[rows_all]
+        at = 0
+        for rows, k in pairs:
+            out[rows[hit[at:at + len(rows)]], k] = True
+            at += len(rows)
     return out

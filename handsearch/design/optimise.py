@@ -59,6 +59,7 @@ import pandas as pd
 from optuna.trial import TrialState
 
 from handsearch.design import score
+from handsearch.design.finite import finite_refuted
 from handsearch.design.params import Layout, Plan, layout_catalog, search_plan, suggest_layout
 from handsearch.design.samplers import SAMPLERS, FitCache, make_sampler
 from handsearch.design.screen import screen
@@ -204,15 +205,59 @@ def _plain(v):
     return v
 
 
-def _screen_task(task) -> tuple[str, dict]:
-    key, designs, choices, seed = task
-    cat = layout_catalog(_SPACE, designs)
-    L = np.arange(len(designs), dtype=np.int64)[None]
-    res = screen(cat, L, seed=[seed, zlib.crc32(key.encode())])
-    row = {k: _plain(v) for k, v in score.screen_table(cat, L, res).iloc[0].to_dict().items()}
-    row["key"] = key
-    row["choices"] = " ".join(map(str, choices)) if choices is not None else ""
-    return key, row
+SCREEN_PART = 8  #: layouts screened per task (a fixed split: it never depends on --jobs)
+#: single objective: a new row gets the batched finite test only when its screen score could
+#: place it among this many best told values (what a sampler learns from: TPE's good set is at
+#: most 25 trials, NSGA-II's population 50).  The test only lowers a score, so a row below
+#: that line would stay below it; it keeps stage 'screen' and costs nothing more.
+FINITE_GOOD = 50
+
+
+def _screen_task(task) -> list[tuple[str, dict]]:
+    """Screen rows of layouts with the same finger count, after the batched finite test.
+
+    One catalog holds every layout's designs; each row has its own walk generator, seeded
+    from ``(seed, crc32(key))``, and the finite test's rows are independent of each other,
+    so a row's figures depend on its layout and the seed only.
+    """
+    items, seed, line = task
+    m = len(items[0][1])
+    cat = layout_catalog(_SPACE, tuple(d for _, designs, _ in items for d in designs))
+    L = np.arange(m * len(items), dtype=np.int64).reshape(len(items), m)
+    res = screen(cat, L, row_seeds=[[seed, zlib.crc32(key.encode())] for key, _, _ in items])
+    df = score.screen_table(cat, L, res)
+    mask = df[[f"p_{p.name}" for p in _SPACE.primitives]].to_numpy(bool)
+    worth = np.ones(len(df), bool) if line is None else \
+        np.array([objective_values(_SPACE, r)[0] >= line for r in df.to_dict("records")])
+    tested = np.flatnonzero(mask.any(1) & worth)
+    if len(tested):  # the batched finite test clears first-order false positives, as in enumerate
+        score.apply_refuted(df, tested, finite_refuted(cat, L[tested], seed=seed, mask=mask[tested]), _SPACE)
+    out = []
+    for (key, _, choices), row in zip(items, df.to_dict("records")):
+        row = {k: _plain(v) for k, v in row.items()}
+        row["key"] = key
+        row["choices"] = " ".join(map(str, choices)) if choices is not None else ""
+        out.append((key, row))
+    return out
+
+
+def finite_line(space: Space, rows: dict[str, dict]) -> float | None:
+    """The score a new row must reach to get the batched finite test (:data:`FINITE_GOOD`);
+    ``None`` (test every row) with several objectives."""
+    if space.objectives:
+        return None
+    vals = sorted((objective_values(space, r)[0] for r in rows.values() if _constraints_ok(space, r)), reverse=True)
+    return vals[FINITE_GOOD - 1] if len(vals) >= FINITE_GOOD else -math.inf
+
+
+def screen_layouts(new: dict[str, Layout], ev: Evaluator, seed: int, line: float | None = None) -> dict[str, dict]:
+    """Screen rows of the ``new`` layouts, by finger count in parts of :data:`SCREEN_PART`,
+    in the workers; rows scoring at least ``line`` (:func:`finite_line`) get the finite test."""
+    tasks = []
+    for m in sorted({len(lay.designs) for lay in new.values()}):
+        items = [(k, lay.designs, lay.choices) for k, lay in new.items() if len(lay.designs) == m]
+        tasks += [(items[i:i + SCREEN_PART], seed, line) for i in range(0, len(items), SCREEN_PART)]
+    return {k: row for part in ev.map(_screen_task, tasks) for k, row in part}
 
 
 def _judge_task(task) -> tuple[str, dict]:
@@ -247,7 +292,7 @@ def judge_top(space: Space, rows: dict[str, dict], designs: dict[str, tuple], ev
     """Judge the rows entering the top ``top`` until it holds judged rows only; ranked table."""
     while True:
         df = score.rank(pd.DataFrame(list(rows.values())), space.rank_by, space.constraints)
-        need = [k for k in df.head(top)["key"] if rows[k]["stage"] == "screen"]
+        need = [k for k in df.head(top)["key"] if rows[k]["stage"] in score.UNJUDGED]
         if not need:
             return df
         log.info("judging %d layout(s) entering the top %d", len(need), top)
@@ -465,7 +510,7 @@ def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, bat
                     new[lay.key] = lay
             for key, lay in new.items():
                 designs[key] = lay.designs
-            fresh = dict(ev.map(_screen_task, [(k2, lay.designs, lay.choices, seed) for k2, lay in new.items()]))
+            fresh = screen_layouts(new, ev, seed, finite_line(sp, rows))
             tc = time.perf_counter()
             spent["screen_s"] += tc - tb
             if fresh and judge and top > 0:

@@ -88,7 +88,7 @@ def _table(study: optuna.Study, sp: Space, plan: Plan, ev: Evaluator, top: int, 
     designs = {k: _fixed_layout(plan, params[k]).designs for k in rows}
     ranked = judge_top(sp, rows, designs, ev, top, seed) if judge and top > 0 else \
         score.rank(pd.DataFrame(list(rows.values())), sp.rank_by, sp.constraints)
-    judged = int((ranked["stage"] != "screen").sum())
+    judged = int((~ranked["stage"].isin(score.UNJUDGED)).sum())
     # the full analysis of the final top (cached per key and seed)
     full: dict[str, dict] = {}
     keys = list(ranked.head(top)["key"]) if judge else []

@@ -53,6 +53,7 @@ COLUMNS = (
 DEX_DIGITS = 6
 #: a row's ``stage``, least to most checked (``results/README.md``)
 STAGES = ("screen", "finite-screen", "verified", "full")
+UNJUDGED = STAGES[:2]  #: stages whose figures are the screen's (the judge has not seen the row)
 
 
 def round_sig(x: np.ndarray, digits: int = DEX_DIGITS) -> np.ndarray:

@@ -296,7 +296,7 @@ def _unc(J, locked):
     return _intersection(F, rF)
 
 
-def _irregular(tw, theta, g, J, valid, rng, m, kc) -> np.ndarray:
+def _irregular(tw, theta, g, J, valid, z, m, kc) -> np.ndarray:
     """Rows whose configuration is a singular point of the closure manifold (batched).
 
     One random kernel direction per row, both senses: at a regular point Newton's
@@ -304,10 +304,9 @@ def _irregular(tw, theta, g, J, valid, rng, m, kc) -> np.ndarray:
     not extend to finite motion (a random one, almost surely, at a singular point) it
     moves by ``O(t)`` (:func:`handsearch.engine.numeric.regular` tests every direction).
     """
-    B = len(theta)
-    d = _kernel_step(J, valid, rng, B, m, kc)
+    d = _kernel_step(J, valid, z, m, kc)
     d *= REG_STEP / STEP
-    bad = np.zeros(B, bool)
+    bad = np.zeros(len(theta), bool)
     for sign in (1.0, -1.0):
         th1 = theta + sign * d[:, : m * kc]
         g1 = exp6_batch(sign * d[:, m * kc :]) @ g
@@ -317,8 +316,10 @@ def _irregular(tw, theta, g, J, valid, rng, m, kc) -> np.ndarray:
     return bad
 
 
-def _kernel_step(J, valid, rng, B, m, kc):
-    """A random unit-free step along the closure manifold's tangent (θ and δ parts)."""
+def _kernel_step(J, valid, z, m, kc):
+    """A random unit-free step along the closure manifold's tangent (θ and δ parts);
+    ``z`` ``(B, m·kc)`` are the row's standard normal draws."""
+    B = len(J)
     blocks = _cols(J)
     n = m * kc
     if m == 1:
@@ -330,7 +331,7 @@ def _kernel_step(J, valid, rng, B, m, kc):
         tol = RANK_TOL * np.maximum(1.0, s[:, :1])
         r = (s > tol).sum(-1)
     ker = np.arange(n)[None, :] >= r[:, None]
-    c = rng.standard_normal((B, n)) * ker
+    c = z * ker
     th = np.einsum("bj,bjk->bk", c, Vt) * valid.reshape(B, n)
     delta = (blocks[0] @ th[:, :kc, None])[..., 0]
     d = np.concatenate([th, delta], 1)
@@ -651,10 +652,26 @@ def _dexterity(J0: np.ndarray) -> np.ndarray:
     return np.where(live.any(-1), np.where(np.isfinite(smin), smin, 0.0) / np.maximum(s0[:, 0], 1e-300), 0.0)
 
 
-def _walk(tw, valid, J0, rng, m: int, kc: int):
+def _noise(seed, row_seeds, B: int):
+    """``draw(rows, n)``: standard normals ``(len(rows), n)`` for the walk's ``rows``.
+
+    One generator for the call (``seed``), or one per row (``row_seeds``): then a row's
+    draws, and so its figures, do not depend on the rows screened with it.
+    """
+    if row_seeds is None:
+        rng = np.random.default_rng(seed)
+        return lambda rows, n: rng.standard_normal((len(rows), n))
+    if len(row_seeds) != B:
+        raise ValueError(f"screen: {len(row_seeds)} row seeds for {B} layouts")
+    gens = [np.random.default_rng(s) for s in row_seeds]
+    return lambda rows, n: np.array([gens[r].standard_normal(n) for r in rows]).reshape(len(rows), n)
+
+
+def _walk(tw, valid, J0, draw, m: int, kc: int):
     """Generic configurations: ``WALK`` seeded kernel steps projected back by Newton (halved
     on failure), then up to ``EXTRA`` more where the walk ended on a singular locus.
-    Returns θ, g, converged and the limb Jacobians there."""
+    ``draw`` gives the random numbers (:func:`_noise`).  Returns θ, g, converged and the
+    limb Jacobians there."""
     B = len(tw)
     theta = np.zeros((B, m * kc))
     g = np.broadcast_to(np.eye(4), (B, 4, 4)).copy()
@@ -665,10 +682,11 @@ def _walk(tw, valid, J0, rng, m: int, kc: int):
         if step >= WALK:
             # walk on only where the walk ended on a singular locus of the closure
             # manifold (as numeric.sample_configs does): Newton is drawn to those
-            rows = rows[_irregular(tw[rows], theta[rows], g[rows], J[rows], valid[rows], rng, m, kc)]
+            z = draw(rows, m * kc)
+            rows = rows[_irregular(tw[rows], theta[rows], g[rows], J[rows], valid[rows], z, m, kc)]
             if not len(rows):
                 break
-        d = _kernel_step(J[rows], valid[rows], rng, len(rows), m, kc)
+        d = _kernel_step(J[rows], valid[rows], draw(rows, m * kc), m, kc)
         pending = np.arange(len(rows))
         for _shrink in range(SHRINK):  # as numeric.sample_configs: halve the step on failure
             idx = rows[pending]
@@ -718,11 +736,13 @@ def _first_order_primitives(ca: ChoiceArrays, scale, J0, rJ0, F, rF) -> np.ndarr
     return prims
 
 
-def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> ScreenResult:
+def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True, row_seeds=None) -> ScreenResult:
     """Screen figures of layouts ``L`` ``(B, m)`` (choice numbers) of catalog ``cat``.
 
     ``seed`` seeds the generic-configuration steps (one generator per call: screen a
-    fixed chunk with a fixed seed for reproducible rows).
+    fixed chunk with a fixed seed for reproducible rows); ``row_seeds`` (``B`` seeds, any
+    :func:`numpy.random.default_rng` seed each) gives each row its own generator instead,
+    so that a row's figures depend on its layout and seed only (the search's use).
     """
     L = np.asarray(L, dtype=np.int64)
     ca = choice_arrays(cat)
@@ -736,7 +756,7 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True) -> 
     dexterity = _dexterity(J0)
     # generic configuration
     if perturb:
-        theta, g, converged, J = _walk(tw, valid, J0, np.random.default_rng(seed), m, kc)
+        theta, g, converged, J = _walk(tw, valid, J0, _noise(seed, row_seeds, B), m, kc)
     else:
         theta = np.zeros((B, m * kc))
         g = np.broadcast_to(np.eye(4), (B, 4, 4)).copy()
