@@ -137,7 +137,7 @@ def test_cache_counts_repeats_apart_and_rows_are_the_judges(reference):
     for t in done:  # a repeat is told the values of the layout's row
         assert t.values == objective_values(sp, rows[t.user_attrs["key"]])
     top = res.table.iloc[0]
-    assert top["stage"] == "full" and top["motion"] and bool(top["pareto"]) and top["sampler"] == "tpe"
+    assert top["stage"] == "full" and top["motion"] and bool(top["pareto"]) and top["sampler"] in ("tpe", "local")
     assert list(res.table.columns[-3:]) == ["trial", "pareto", "sampler"]
 
 

@@ -30,7 +30,7 @@ __all__ = ["build_parser", "main"]
 def build_parser() -> argparse.ArgumentParser:
     # the command modules are imported here, not with the package, so that each can also
     # run on its own (``python -m handsearch.cli.bench``) without being imported twice
-    from handsearch.cli import bench, bench_search, hand, urdf
+    from handsearch.cli import bench, bench_front, bench_search, hand, urdf
     from handsearch.cli import enumerate as enumerate_cmd
     from handsearch.cli import search as search_cmd
 
@@ -47,6 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_parser(sub)
     urdf.add_parser(sub)
     bench_search.add_parser(sub)
+    bench_front.add_parser(sub)
     return p
 
 

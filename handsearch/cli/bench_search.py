@@ -4,8 +4,9 @@ Ground truth is the ranked table of ``handsearch enumerate SPACE`` (every unique
 the top judged).  For each sampler and seed a search runs until ``--evals`` distinct layouts
 have been evaluated, and the bench reports, per run:
 
-* distinct evaluations until the true rank-1 layout was drawn, and until 10 of the true
-  top 20 were;
+* distinct evaluations until a true rank-1 layout was drawn (rank 1 or a judged layout
+  tied with it on every ``rank_by`` figure: only the key's spelling ranks them), and until
+  10 of the true top 20 (widened so to the judged rows tied with rank 20) were;
 * recall of the true top 20 after 300, 1,000 and 3,000 distinct evaluations;
 * trials (repeats included: a repeat costs no evaluation), wall time, and the sampler's own
   overhead (asking and drawing, ms per trial) beside the screen's cost (ms per layout).
@@ -41,18 +42,21 @@ import pandas as pd
 
 from handsearch.errors import HandsearchError
 
-__all__ = ["add_parser", "bench_search", "main", "metrics", "run"]
+__all__ = ["add_parser", "bench_search", "main", "metrics", "run", "tied_top"]
 
 MARKS = (300, 1000, 3000)
 
 
-def metrics(order: list[str], top: list[str], marks=MARKS, need: int = 10) -> dict:
-    """Evaluations until ``top[0]`` and until ``need`` of ``top`` appear in ``order``; recalls."""
+def metrics(order: list[str], top: list[str], marks=MARKS, need: int = 10, first: list[str] | None = None) -> dict:
+    """Evaluations until a rank-1 layout (``first``, default ``top[0]``: the layouts tied
+    with rank 1 on every ``rank_by`` figure) and until ``need`` of ``top`` appear in
+    ``order``; recalls of ``top``."""
     want = set(top)
+    first_set = set(first) if first else {top[0]}
     out: dict = {"to_rank1": None, f"to_{need}of{len(top)}": None}
     hits = 0
     for i, k in enumerate(order, 1):
-        if k == top[0] and out["to_rank1"] is None:
+        if k in first_set and out["to_rank1"] is None:
             out["to_rank1"] = i
         if k in want:
             hits += 1
@@ -63,8 +67,33 @@ def metrics(order: list[str], top: list[str], marks=MARKS, need: int = 10) -> di
     return out
 
 
+def tied_top(df: pd.DataFrame, cols: list[str], top: int) -> tuple[list[str], list[str]]:
+    """Keys of the true top ``top`` and of rank 1, each widened to the judged rows (stage
+    ``verified`` or ``full``) tied with its last row on every ``rank_by`` column: a tie
+    is broken by the key's spelling only, so any of them is as good an answer.
+
+    >>> df = pd.DataFrame({"key": list("abcde"), "s": [3, 3, 2, 2, 2],
+    ...                    "stage": ["full", "full", "full", "verified", "screen"]})
+    >>> tied_top(df, ["s"], 3)
+    (['a', 'b', 'c', 'd'], ['a', 'b'])
+    """
+    vals = df[cols].to_numpy()
+    judged = df["stage"].isin(["verified", "full"]).to_numpy() if "stage" in df else np.ones(len(df), bool)
+
+    def upto(n: int) -> list[str]:
+        n = min(n, len(df))
+        if n == 0:
+            return []
+        last = vals[n - 1]
+        while n < len(df) and judged[n] and (vals[n] == last).all():
+            n += 1
+        return list(df["key"].iloc[:n])
+
+    return upto(top), upto(1)
+
+
 def _one(task) -> dict:
-    space, sampler, seed, evals, top, batch, judge = task
+    space, sampler, seed, evals, top, batch, judge, local = task
     import optuna
 
     from handsearch.design.optimise import distinct_rows, search
@@ -73,28 +102,33 @@ def _one(task) -> dict:
     with tempfile.TemporaryDirectory() as d:
         t = time.perf_counter()
         res = search(space, trials=30 * evals, seed=seed, sampler=sampler, out=d, report=False, judge=judge,
-                     distinct=evals, batch=batch, top=top)
+                     distinct=evals, batch=batch, top=top, local=local)
         wall = time.perf_counter() - t
         _, first, n_done = distinct_rows(res.study)
     order = sorted(first, key=first.get)[:evals]
     tm = res.timings
-    return {"sampler": sampler + ("" if judge else " (screen only)"), "seed": seed, "order": order, "trials": n_done, "distinct": len(first),
+    label = sampler + ("+local" if res.study.user_attrs["handsearch"].get("local") else "") + ("" if judge else " (screen only)")
+    return {"sampler": label, "seed": seed, "order": order, "trials": n_done, "distinct": len(first),
             "wall_s": round(wall, 1), "ask_ms_per_trial": round(1000 * tm["ask_s"] / max(1, n_done), 1),
             "screen_ms_per_layout": round(1000 * tm["screen_s"] / max(1, len(first)), 1)}
 
 
 def bench_search(space: str = "search_spaces/two_finger.yaml", truth: str = "results/two_finger/ranked.csv",
                  samplers: tuple[str, ...] = ("tpe",), seeds: int = 5, evals: int = 3000, top: int = 20,
-                 batch: int = 16, jobs: int = 1, first_seed: int = 0, judge: bool = True) -> pd.DataFrame:
+                 batch: int = 16, jobs: int = 1, first_seed: int = 0, judge: bool = True,
+                 local: bool | None = None) -> pd.DataFrame:
     """One row per (sampler, seed), ``uniform`` included (see the module docstring)."""
+    from handsearch.design.space import load_space
+
+    cols = [k.column for k in load_space(space).rank_by]
     try:
-        df = pd.read_csv(truth, keep_default_na=False, usecols=["rank", "key"])
+        df = pd.read_csv(truth, keep_default_na=False, usecols=["rank", "key", "stage", *cols])
     except (OSError, ValueError) as exc:
         raise HandsearchError(f"--truth {truth}: cannot read the ground-truth ranked.csv of enumerate ({exc})") from None
     df = df.sort_values("rank")
-    best = list(df["key"].head(top))
+    best, firsts = tied_top(df, cols, top)
     seed_list = range(first_seed, first_seed + seeds)
-    tasks = [(space, s, seed, evals, top, batch, judge) for s in samplers for seed in seed_list]
+    tasks = [(space, s, seed, evals, top, batch, judge, local) for s in samplers for seed in seed_list]
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as pool:
             runs = list(pool.map(_one, tasks))
@@ -103,13 +137,13 @@ def bench_search(space: str = "search_spaces/two_finger.yaml", truth: str = "res
     rows = []
     screen_ms = np.median([r["screen_ms_per_layout"] for r in runs]) if runs else float("nan")
     for r in runs:
-        rows.append({**{k: v for k, v in r.items() if k != "order"}, **metrics(r["order"], best)})
+        rows.append({**{k: v for k, v in r.items() if k != "order"}, **metrics(r["order"], best, first=firsts)})
     keys = list(df["key"])
     for seed in seed_list:
         order = list(np.random.default_rng(seed).permutation(keys)[:evals])
         rows.append({"sampler": "uniform", "seed": seed, "trials": evals, "distinct": evals,
                      "wall_s": round(evals * screen_ms / 1000, 1), "ask_ms_per_trial": 0.0,
-                     "screen_ms_per_layout": screen_ms, **metrics(order, best)})
+                     "screen_ms_per_layout": screen_ms, **metrics(order, best, first=firsts)})
     return pd.DataFrame(rows)
 
 
@@ -146,6 +180,9 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--jobs", type=int, default=1, help="runs in parallel (default 1)")
     p.add_argument("--csv", default=None, help="also write the per-run table here")
     p.add_argument("--no-judge", action="store_true", help="screen figures only (the sampler alone; see above)")
+    p.add_argument("--local", dest="local", action="store_true", default=None,
+                   help="local moves around the best layouts (the search's default with tpe)")
+    p.add_argument("--no-local", dest="local", action="store_false", help="the sampler alone")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -165,7 +202,7 @@ def run(args) -> int:
     if args.seeds < 1 or args.evals < 1 or args.jobs < 1:
         raise HandsearchError("--seeds, --evals and --jobs must be >= 1")
     df = bench_search(args.space, args.truth, samplers, args.seeds, args.evals, jobs=args.jobs,
-                      first_seed=args.first_seed, judge=not args.no_judge)
+                      first_seed=args.first_seed, judge=not args.no_judge, local=args.local)
     if args.csv:
         df.to_csv(args.csv, index=False)
     with pd.option_context("display.width", 200, "display.max_columns", 30):

@@ -52,6 +52,9 @@ def _search_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--study", default=None, help="study name (default: the space's name)")
     p.add_argument("--out", default=None, help="output folder (default results/<space name>)")
     p.add_argument("--top", type=int, default=None, help="layouts judged into the top and analysed in full (default: the space's)")
+    p.add_argument("--local", dest="local", action="store_true", default=None,
+                   help="give half of each batch to neighbours of the best judged layouts (default with tpe)")
+    p.add_argument("--no-local", dest="local", action="store_false", help="the sampler alone")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--batch", type=int, default=BATCH, help=argparse.SUPPRESS)
     p.add_argument("--heartbeat", type=int, default=30, help=argparse.SUPPRESS)
@@ -68,7 +71,7 @@ def run_search(args) -> int:
         raise HandsearchError("--batch and --heartbeat must be >= 1")
     res = search(args.space, trials=args.trials, timeout=args.timeout, seed=args.seed, sampler=args.sampler,
                  storage=args.storage, study=args.study, out=args.out, jobs=args.jobs, progress=not args.no_progress,
-                 top=args.top, batch=args.batch, heartbeat=args.heartbeat)
+                 top=args.top, batch=args.batch, heartbeat=args.heartbeat, local=args.local)
     c, t = res.counts, res.timings
     print(f"{args.space}: study {res.study.study_name!r} in {res.storage}: {c.get('trials', 0)} trials, "
           f"{c.get('distinct', 0)} distinct layouts ({c.get('repeats', 0)} repeats), {c.get('feasible', 0)} feasible, "

@@ -60,12 +60,14 @@ from optuna.trial import TrialState
 
 from handsearch.design import score
 from handsearch.design.finite import finite_refuted
+from handsearch.design.local import LOCAL_SHARE, LOCAL_START, neighbours
 from handsearch.design.params import Layout, Plan, layout_catalog, search_plan, suggest_layout
 from handsearch.design.samplers import SAMPLERS, FitCache, make_sampler
 from handsearch.design.screen import screen
 from handsearch.design.space import Space, load_space
 from handsearch.design.storage import (
     DRAWN_ATTR,
+    LOCAL_ATTR,
     REDRAWN_ATTR,
     RETRY_ATTR,
     SLOT_ATTR,
@@ -302,9 +304,9 @@ def judge_top(space: Space, rows: dict[str, dict], designs: dict[str, tuple], ev
 
 
 # ------------------------------------------------------------------------- the study
-def _config(space: Space, seed: int, sampler: str, batch: int, top: int) -> dict:
+def _config(space: Space, seed: int, sampler: str, batch: int, top: int, local: bool = True) -> dict:
     return {"space_sha256": space.digest, "seed": seed, "sampler": sampler, "batch": batch, "top": top,
-            "objectives": objective_names(space), "directions": _directions(space)}
+            "objectives": objective_names(space), "directions": _directions(space), "local": local}
 
 
 def _open_study(st: Store, name: str, space: Space, text: str, config: dict, toml: bool) -> optuna.Study:
@@ -363,6 +365,7 @@ def search(
     heartbeat: int = 30,
     judge: bool = True,
     distinct: int | None = None,
+    local: bool | None = None,
 ) -> SearchResult:
     """Run (or continue) a guided search of the design space file ``space``.
 
@@ -383,6 +386,8 @@ def search(
     report : write the outputs (:mod:`handsearch.design.outputs`) at the end.
     judge : judge the layouts entering the top (off only for benchmarks of the sampler).
     distinct : also stop once the study holds this many distinct layouts (benchmarks).
+    local : give part of each batch to neighbours of the best judged layouts
+        (:mod:`handsearch.design.local`); default on with ``tpe``, off with the others.
 
     Returns
     -------
@@ -407,7 +412,8 @@ def search(
     out = Path(out) if out is not None else Path("results") / sp.name
     out.mkdir(parents=True, exist_ok=True)
     plan = search_plan(sp)
-    config = _config(sp, seed, sampler, batch, top)
+    local = sampler == "tpe" if local is None else bool(local)
+    config = _config(sp, seed, sampler, batch, top, local)
     make_sampler(sampler, 0)  # a missing optional dependency fails before any work
     st = open_storage(storage, out, heartbeat)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -419,7 +425,7 @@ def search(
         recover_stale(study_obj, st)
         ev = Evaluator(sp, jobs)
         parts = _loop(study_obj, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, batch, top, progress,
-                      judge, distinct)
+                      judge, distinct, local)
         t_search = time.perf_counter() - t0
         from handsearch.design.outputs import finish
 
@@ -436,13 +442,14 @@ def search(
 
 
 def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, batch, top, progress, judge,
-          distinct=None) -> dict:
+          distinct=None, local=True) -> dict:
     """The ask → screen → judge → tell loop; returns seconds spent asking (the sampler's
     overhead, drawing included), screening, judging and telling."""
     from tqdm import tqdm
 
     spent = {"ask_s": 0.0, "screen_s": 0.0, "judge_s": 0.0, "tell_s": 0.0}
     fits = FitCache()  # the batch's samplers share one fit of the completed trials
+    moves: dict[str, list] = {}  # neighbours of the incumbents (design/local.py), by key
 
     rows, _, n_done = distinct_rows(study)
     designs: dict[str, tuple] = {}
@@ -474,6 +481,9 @@ def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, bat
                 key = t.user_attrs.get("key")
                 if key is not None and key not in rows and "row" in t.user_attrs:
                     rows[key] = t.user_attrs["row"]
+            if local and judge and top > 0 and not waiting and \
+                    _queue_local(study, plan, rows, topk, slots, room, batch, done, moves):
+                continue  # ask the queued neighbours with the batch
             asked: list[tuple[optuna.Trial, Layout]] = []
             plan_asks = [None] * waiting + fresh_slots  # queued trials first (optuna pops them first)
             capped = False
@@ -549,6 +559,43 @@ def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, bat
     finally:
         bar.close()
     return spent
+
+
+def _queue_local(study, plan: Plan, rows: dict, incumbents: list[str], slots: list[int], room: int, batch: int,
+                 done, moves: dict) -> int:
+    """Queue neighbours of the incumbents (:mod:`handsearch.design.local`) into the batch's
+    first :data:`~handsearch.design.local.LOCAL_SHARE` free slots; returns how many.
+
+    The incumbents are the judged rows of the top, best first; a neighbour already
+    evaluated is passed over, and an incumbent whose neighbours all are gives way to the
+    next.  Everything here follows from the completed trials: a seeded run stays
+    reproducible.
+    """
+    b = slots[0] // batch
+    if b < LOCAL_START:
+        return 0
+    mine = [s for s in slots if s - b * batch < int(batch * LOCAL_SHARE)][: max(0, room)]
+    if not mine:
+        return 0
+    params = _params_by_key(done)
+    picked: list[dict] = []
+    taken: set[str] = set()
+    for key in incumbents:
+        if len(picked) == len(mine):
+            break
+        if rows[key]["stage"] in score.UNJUDGED or key not in params:
+            continue
+        if key not in moves:
+            moves[key] = [(nb, _fixed_layout(plan, nb).key) for nb in neighbours(plan, params[key])]
+        for nb, k in moves[key]:
+            if k not in rows and k not in taken:
+                taken.add(k)
+                picked.append(nb)
+                if len(picked) == len(mine):
+                    break
+    for slot, nb in zip(mine, picked):
+        study.enqueue_trial(nb, user_attrs={SLOT_ATTR: slot, LOCAL_ATTR: True}, skip_if_exists=False)
+    return len(picked)
 
 
 def _fmt_best(sp: Space, rows: dict, top: int) -> str:

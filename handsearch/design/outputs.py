@@ -39,7 +39,7 @@ from handsearch.design.optimise import (
 )
 from handsearch.design.params import Plan, layout_catalog, search_plan
 from handsearch.design.space import Space, loads
-from handsearch.design.storage import mask_url, open_storage
+from handsearch.design.storage import LOCAL_ATTR, mask_url, open_storage
 from handsearch.errors import HandsearchError
 from handsearch.report import drawings, tables
 from handsearch.report import html as report_html
@@ -116,7 +116,8 @@ def _table(study: optuna.Study, sp: Space, plan: Plan, ev: Evaluator, top: int, 
     if len(idx):
         par[idx] = pareto_mask(vals[idx], maxi)
     df["pareto"] = par
-    df["sampler"] = sampler
+    # who drew the layout first: the sampler, or a local move (design/local.py)
+    df["sampler"] = ["local" if done[first[k]].user_attrs.get(LOCAL_ATTR) else sampler for k in df["key"]]
     ranked = score.rank(df, sp.rank_by, sp.constraints)
     ranked = ranked.sort_values(["feasible", "pareto"], ascending=[False, False], kind="mergesort")
     ranked = ranked.reset_index(drop=True)

@@ -38,13 +38,14 @@ from optuna.trial import TrialState
 
 from handsearch.errors import HandsearchError
 
-__all__ = ["DRAWN_ATTR", "REDRAWN_ATTR", "RETRY_ATTR", "SLOT_ATTR", "WORKER_ATTR", "FlockLock", "Heartbeat", "Store", "mask_url", "open_storage", "recover_stale"]
+__all__ = ["DRAWN_ATTR", "LOCAL_ATTR", "REDRAWN_ATTR", "RETRY_ATTR", "SLOT_ATTR", "WORKER_ATTR", "FlockLock", "Heartbeat", "Store", "mask_url", "open_storage", "recover_stale"]
 
 log = logging.getLogger(__name__)
 WORKER_ATTR = "hs:worker"  #: trial system attribute: the id of the worker that asked it
 RETRY_ATTR = "hs:retry_of"  #: trial user attribute: the number of the stale trial it repeats
 SLOT_ATTR = "hs:slot"  #: trial user attribute: its logical number (batch · size + position)
 DRAWN_ATTR = "hs:drawn"  #: trial user attribute: every parameter of its layout was drawn
+LOCAL_ATTR = "hs:local"  #: trial user attribute: a neighbour of an incumbent (design/local.py)
 REDRAWN_ATTR = "hs:redrawn"  #: trial user attribute: failed as stale, its slot drawn afresh (not retried)
 ORPHAN_AGE = 60.0  #: seconds after which a running trial that never named its worker is stale
 _RDB = ("postgresql", "mysql", "sqlite", "oracle", "mssql")
