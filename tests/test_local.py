@@ -3,7 +3,7 @@
 import optuna
 import pytest
 
-from handsearch.design.local import NUMERIC_STEP, complete, neighbours
+from handsearch.design.local import NUMERIC_STEPS, complete, neighbours
 from handsearch.design.optimise import search
 from handsearch.design.params import search_plan, suggest_layout
 from handsearch.design.space import load_space
@@ -37,8 +37,8 @@ def test_neighbours_are_valid_distinct_and_one_change_away(space):
             for k in changed:
                 dist = t.distributions[k]
                 if isinstance(dist, optuna.distributions.FloatDistribution):
-                    step = (dist.high - dist.low) * NUMERIC_STEP
-                    assert abs(abs(m[k] - params[k]) - step) < 1e-9
+                    moved = abs(m[k] - params[k]) / (dist.high - dist.low)
+                    assert min(abs(moved - f) for f in NUMERIC_STEPS) < 1e-9
 
 
 def test_chain_change_keeps_the_incumbents_axis_words():

@@ -105,9 +105,10 @@ def _one(task) -> dict:
                      distinct=evals, batch=batch, top=top, local=local)
         wall = time.perf_counter() - t
         _, first, n_done = distinct_rows(res.study)
+        local = res.study.user_attrs["handsearch"].get("local")  # while the study's folder exists
     order = sorted(first, key=first.get)[:evals]
     tm = res.timings
-    label = sampler + ("+local" if res.study.user_attrs["handsearch"].get("local") else "") + ("" if judge else " (screen only)")
+    label = sampler + ("+local" if local else "") + ("" if judge else " (screen only)")
     return {"sampler": label, "seed": seed, "order": order, "trials": n_done, "distinct": len(first),
             "wall_s": round(wall, 1), "ask_ms_per_trial": round(1000 * tm["ask_s"] / max(1, n_done), 1),
             "screen_ms_per_layout": round(1000 * tm["screen_s"] / max(1, len(first)), 1)}

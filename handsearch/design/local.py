@@ -6,7 +6,8 @@ as few motors) differ by little, and a density model spreads its draws over the 
 region.  So the search spends part of each batch (:data:`LOCAL_SHARE`) on the
 *neighbours* of its incumbents, the best judged rows: every layout whose parameters differ
 from an incumbent's in **one** parameter (an axis word, a chain, a length, the bases; a
-numeric range moved by an eighth of its width), the parameters that the change makes
+numeric range moved by an eighth, then a thirty-second of its width: a coarse and a fine
+step for the continuous geometry), the parameters that the change makes
 meaningless completed from the incumbent's own slot by slot (:class:`_Completer`).  An
 incumbent whose neighbours have all been evaluated is a local optimum; the next one is
 taken.  The moves are computed from the completed trials only, in a fixed order, so they
@@ -32,11 +33,11 @@ import re
 
 from handsearch.design.params import Plan, suggest_layout
 
-__all__ = ["LOCAL_SHARE", "LOCAL_START", "complete", "neighbours"]
+__all__ = ["LOCAL_SHARE", "LOCAL_START", "NUMERIC_STEPS", "complete", "neighbours"]
 
 LOCAL_SHARE = 0.5  #: share of a batch's fresh slots given to neighbours of the incumbents
 LOCAL_START = 4  #: batches of the sampler alone before the first local moves
-NUMERIC_STEP = 1 / 8  #: a numeric range parameter moves by this share of its width
+NUMERIC_STEPS = (1 / 8, 1 / 32)  #: a numeric range parameter moves by these shares of its width
 
 
 def _slot(name: str) -> tuple[str, str] | None:
@@ -96,8 +97,8 @@ def _alternatives(kind: str, spec, value) -> list:
         low, high, step = spec
         return [v for v in (value - step, value + step) if low <= v <= high]
     low, high = spec
-    d = (high - low) * NUMERIC_STEP
-    return [v for v in (round(value - d, 10), round(value + d, 10)) if low <= v <= high]
+    steps = [(high - low) * f for f in NUMERIC_STEPS]
+    return [v for d in steps for v in (round(value - d, 10), round(value + d, 10)) if low <= v <= high]
 
 
 def neighbours(plan: Plan, params: dict) -> list[dict]:
