@@ -141,7 +141,9 @@ def bench_search(space: str = "search_spaces/two_finger.yaml", truth: str = "res
         rows.append({**{k: v for k, v in r.items() if k != "order"}, **metrics(r["order"], best, first=firsts)})
     keys = list(df["key"])
     for seed in seed_list:
-        order = list(np.random.default_rng(seed).permutation(keys)[:evals])
+        # the whole permutation: the evaluations to rank 1 and to 10 of the top are exact
+        # even when uniform sampling needs far more than --evals
+        order = list(np.random.default_rng(seed).permutation(keys))
         rows.append({"sampler": "uniform", "seed": seed, "trials": evals, "distinct": evals,
                      "wall_s": round(evals * screen_ms / 1000, 1), "ask_ms_per_trial": 0.0,
                      "screen_ms_per_layout": screen_ms, **metrics(order, best, first=firsts)})

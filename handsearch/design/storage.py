@@ -38,7 +38,7 @@ from optuna.trial import TrialState
 
 from handsearch.errors import HandsearchError
 
-__all__ = ["DRAWN_ATTR", "LOCAL_ATTR", "REDRAWN_ATTR", "RETRY_ATTR", "SLOT_ATTR", "WORKER_ATTR", "FlockLock", "Heartbeat", "Store", "mask_url", "open_storage", "recover_stale"]
+__all__ = ["DRAWN_ATTR", "LOCAL_ATTR", "REDRAWN_ATTR", "RETRY_ATTR", "SLOT_ATTR", "WORKER_ATTR", "FlockLock", "Heartbeat", "Store", "TellDurableBackend", "mask_url", "open_storage", "recover_stale"]
 
 log = logging.getLogger(__name__)
 WORKER_ATTR = "hs:worker"  #: trial system attribute: the id of the worker that asked it
@@ -104,6 +104,34 @@ class FlockLock(_LockBase):
             self._f = None
 
 
+class TellDurableBackend(optuna.storages.journal.JournalFileBackend):
+    """Optuna's journal file, synced to disk when a trial or the study changes state.
+
+    Optuna syncs (``fsync``) after every record: about 18 per trial here (each parameter and
+    attribute), 40 % of the time spent asking on ``two_finger``.  This backend writes and
+    flushes every record the same way -- a killed worker loses nothing, the records are in
+    the kernel -- and syncs when a record finishes a trial (or creates or configures the
+    study), so a power cut can only lose the attributes of trials still running, which a
+    resume draws again.
+    """
+
+    _SYNC = frozenset({0, 2, 3, 6, 10})  # create study, study attrs, trial state, discard trials
+
+    def append_logs(self, logs: list[dict]) -> None:
+        import json
+        import os
+
+        from optuna.storages.journal._file import get_lock_file
+
+        with get_lock_file(self._lock):
+            text = "\n".join(json.dumps(log, separators=(",", ":")) for log in logs) + "\n"
+            with open(self._file_path, "ab") as f:
+                f.write(text.encode("utf-8"))
+                f.flush()
+                if any(log.get("op_code") in self._SYNC for log in logs):
+                    os.fsync(f.fileno())
+
+
 def mask_url(url: str) -> str:
     """The URL with its user and password replaced by ``***`` (paths unchanged)."""
     return re.sub(r"^([A-Za-z][\w+.-]*://)[^/@]*@", r"\1***@", str(url))
@@ -131,8 +159,7 @@ def open_storage(url: str | None, out: Path, heartbeat: int = 30) -> Store:
                                   f"or a journal file ending .log, got {mask_url(url)!r}")
         path.parent.mkdir(parents=True, exist_ok=True)
         try:
-            backend = optuna.storages.journal.JournalFileBackend(
-                str(path), lock_obj=FlockLock(str(path)))
+            backend = TellDurableBackend(str(path), lock_obj=FlockLock(str(path)))
             storage = optuna.storages.JournalStorage(backend)
         except Exception as exc:  # noqa: BLE001 - a broken journal is a user-facing error
             raise HandsearchError(f"{path}: cannot open the journal storage: {str(exc).splitlines()[0]}") from None
