@@ -169,7 +169,10 @@ def test_sigkill_and_resume_gives_the_uninterrupted_table(reference, tmp_path, a
     while time.time() < deadline:  # kill it once some trials are done and a batch is in flight
         time.sleep(0.05)
         if (out / "study.log").exists():
-            states = Counter(t.state for t in _study(out).trials) if p.poll() is None else None
+            try:
+                states = Counter(t.state for t in _study(out).trials) if p.poll() is None else None
+            except KeyError:  # the journal exists, the study is not written yet
+                continue
             if states and states[optuna.trial.TrialState.COMPLETE] >= after and states[optuna.trial.TrialState.RUNNING]:
                 break
     assert p.poll() is None, "the run ended before it could be killed"
