@@ -706,9 +706,16 @@ def _walk(tw, valid, J0, draw, m: int, kc: int):
     return theta, g, converged, J
 
 
-def _first_order_primitives(ca: ChoiceArrays, scale, J0, rJ0, F, rF) -> np.ndarray:
+def _first_order_primitives(ca: ChoiceArrays, scale, J0, rJ0, F, rF, keys=None) -> np.ndarray:
     """``(B, n_primitives)``: each primitive's tangent lies in every limb's twist span at the
-    reference, and meets the uncontrollable twists ``F`` only in 0 (first order)."""
+    reference, and meets the uncontrollable twists ``F`` only in 0 (first order).
+
+    ``keys`` ``(B, m)`` (optional): rows with the same key of a limb have the same reference
+    Jacobian of that limb and the same scale (choice numbers of one scale), so its tangent
+    test is factorised once per key.  The overlap with ``F`` is computed only where the
+    tangent test passed (elsewhere the verdict is no).  Both give the same matrices to the
+    same factorizations as testing every row.
+    """
     B, m, kc, _ = J0.shape
     npr = len(ca.prim_basis)
     prims = np.zeros((B, npr), bool)
@@ -722,16 +729,23 @@ def _first_order_primitives(ca: ChoiceArrays, scale, J0, rJ0, F, rF) -> np.ndarr
         Ps = np.broadcast_to(P, (B, npr, kp, 6)).copy()
         Ps[..., 3:] /= scale[:, None, None, None]
         # tangent of P inside every limb's twist span at the reference
-        stacked = np.concatenate(
-            [np.broadcast_to(Ps[:, :, None], (B, npr, m, kp, 6)),
-             np.broadcast_to(J0[:, None], (B, npr, m, kc, 6))], 3)
-        tangent = (linalg.batch_rank(stacked) == rJ0[:, None, :]).all(-1)
-        # dim(P ∩ uncontrollable twists) at the generic configuration
-        Fr = np.repeat(F, npr, axis=0)
-        rFr = np.repeat(rF, npr, axis=0)
-        ext = np.swapaxes(Ps.reshape(B * npr, kp, 6), -1, -2)
-        ov = _intersection(Fr, rFr, ext, np.tile(rP, B)).reshape(B, npr)
-        prims = tangent & (ov == 0) & (rP > 0)[None, :]
+        tangent = np.broadcast_to(rP > 0, (B, npr)).copy()
+        for i in range(m):
+            if keys is None:
+                rep, inv = np.arange(B), np.arange(B)
+            else:
+                _, rep, inv = np.unique(np.column_stack([keys[:, i], scale]), axis=0,
+                                        return_index=True, return_inverse=True)
+                inv = inv.reshape(-1)
+            stacked = np.concatenate(
+                [Ps[rep], np.broadcast_to(J0[rep, i][:, None], (len(rep), npr, kc, 6))], 2)
+            tangent &= (linalg.batch_rank(stacked) == rJ0[rep, i][:, None])[inv]
+        # dim(P ∩ uncontrollable twists) at the generic configuration, where it decides
+        bi, ki = np.nonzero(tangent)
+        if len(bi):
+            ext = np.swapaxes(Ps[bi, ki], -1, -2)
+            ov = _intersection(F[bi], rF[bi], ext, rP[ki])
+            prims[bi, ki] = ov == 0
 
     return prims
 
@@ -776,7 +790,7 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True, row
     F = np.where(ref_sing[:, None, None, None], F, F0)
     rF = np.where(ref_sing[:, None], rF, rF0)
 
-    prims = _first_order_primitives(ca, scale, J0, rJ0, F, rF)
+    prims = _first_order_primitives(ca, scale, J0, rJ0, F, rF, L)
     return ScreenResult(
         object_dof=obj, uncontrollable_dof=unc, idle_dof=idle, config_dof=cfg,
         ref_object_dof=robj, ref_uncontrollable_dof=runc, ref_idle_dof=ridle,
