@@ -209,7 +209,9 @@ def _residual(gl: np.ndarray, g: np.ndarray) -> np.ndarray:
 
 
 def _project(tw, theta, g, iters=NEWTON_ITERS):
-    """Batched Newton projection onto the closure manifold; returns θ, g, residual.
+    """Batched Newton projection onto the closure manifold; returns θ, g, residual, and the
+    limb Jacobians at the returned θ with the rows where they are that (``fresh``: rows
+    that stopped iterating; a row still stepping after the last iteration is not).
 
     Steps are minimal-norm solutions ``dx = −Aᵀ (A Aᵀ)⁺ r`` with a truncated
     pseudo-inverse of the ``6m × 6m`` Gram matrix.  A row whose residual is below
@@ -223,6 +225,8 @@ def _project(tw, theta, g, iters=NEWTON_ITERS):
     theta = theta.copy()
     g = g.copy()
     rows = np.arange(B)  # rows still iterating
+    Jl = np.zeros_like(tw)
+    fresh = np.zeros(B, bool)
     for _ in range(iters):
         if rows.size == 0:
             break
@@ -230,6 +234,8 @@ def _project(tw, theta, g, iters=NEWTON_ITERS):
         r = _residual(gl, g[rows])
         res[rows] = np.abs(r).max(-1)
         act = res[rows] >= NEWTON_TOL
+        Jl[rows[~act]] = J[~act]
+        fresh[rows[~act]] = True
         if not act.any():
             break
         A = _closure(J[act])
@@ -243,7 +249,7 @@ def _project(tw, theta, g, iters=NEWTON_ITERS):
         rows = rows[act]
         theta[rows] += dx[:, :n]
         g[rows] = exp6_batch(dx[:, n:]) @ g[rows]
-    return theta, g, res
+    return theta, g, res, Jl, fresh
 
 
 def _coupling(blocks: list[np.ndarray]) -> np.ndarray:
@@ -310,7 +316,7 @@ def _irregular(tw, theta, g, J, valid, z, m, kc) -> np.ndarray:
     for sign in (1.0, -1.0):
         th1 = theta + sign * d[:, : m * kc]
         g1 = exp6_batch(sign * d[:, m * kc :]) @ g
-        th2, _, res = _project(tw, th1, g1)
+        th2, _, res, _, _ = _project(tw, th1, g1)
         moved = np.linalg.norm(th2 - th1, axis=1)
         bad |= (moved > REG_RATIO * REG_STEP) | ~(res < 1e3 * NEWTON_TOL)
     return bad
@@ -688,21 +694,26 @@ def _walk(tw, valid, J0, draw, m: int, kc: int):
                 break
         d = _kernel_step(J[rows], valid[rows], draw(rows, m * kc), m, kc)
         pending = np.arange(len(rows))
+        stale = np.ones(B, bool)  # rows whose J is not yet the one at their θ
         for _shrink in range(SHRINK):  # as numeric.sample_configs: halve the step on failure
             idx = rows[pending]
             th1 = theta[idx] + d[pending, : m * kc]
             g1 = exp6_batch(d[pending, m * kc :]) @ g[idx]
-            th1, g1, res = _project(tw[idx], th1, g1)
+            th1, g1, res, J1, fresh = _project(tw[idx], th1, g1)
             ok = res < 1e3 * NEWTON_TOL
             theta[idx[ok]] = th1[ok]
             g[idx[ok]] = g1[ok]
+            J[idx[ok & fresh]] = J1[ok & fresh]  # Newton's last evaluation was at this θ
+            stale[idx[ok & fresh]] = False
             pending = pending[~ok]
             if not len(pending):
                 break
             d[pending] /= 2
         if step < WALK:  # an extra step that fails keeps the configuration reached
             converged[rows[pending]] = False
-        J[rows], _ = _limbs(tw[rows], theta[rows].reshape(len(rows), m, kc))
+        redo = rows[stale[rows]]
+        if len(redo):
+            J[redo], _ = _limbs(tw[redo], theta[redo].reshape(len(redo), m, kc))
     return theta, g, converged, J
 
 
