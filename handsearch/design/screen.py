@@ -274,20 +274,27 @@ def _cols(J: np.ndarray) -> list[np.ndarray]:
 
 def _intersection(J: np.ndarray, rJ: np.ndarray, extra: np.ndarray | None = None, r_extra=0) -> np.ndarray:
     """``dim ∩ᵢ span Jᵢ`` (and ``∩ span extra`` when given), from ranks ``rJ`` (B, m)."""
-    blocks = _cols(J)
     tot = rJ.sum(1)
     if extra is not None:
-        blocks.append(extra)
         tot = tot + r_extra
+    return tot - _coupling_rank(J, extra)
+
+
+def _coupling_rank(J: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
+    """``ρ`` of :func:`_coupling` of the limbs' column blocks (and ``extra``); 0 for one block."""
+    blocks = _cols(J)
+    if extra is not None:
+        blocks.append(extra)
     if len(blocks) == 1:
-        return tot
-    return tot - linalg.batch_rank(_coupling(blocks))
+        return np.zeros(len(J), np.int64)
+    return linalg.batch_rank(_coupling(blocks))
 
 
-def _dims(J, valid, locked):
-    """(config, object, idle, uncontrollable) DOF and the limb ranks, from stacked Jacobians."""
+def _dims(J, valid, locked, rC=None):
+    """(config, object, idle, uncontrollable) DOF and the limb ranks, from stacked Jacobians
+    (``rC``: :func:`_coupling_rank` of ``J`` when already known)."""
     rJ = linalg.batch_rank(np.swapaxes(J, -1, -2))
-    obj = _intersection(J, rJ)
+    obj = rJ.sum(1) - (_coupling_rank(J) if rC is None else rC)
     n = valid.sum((1, 2))
     idle = n - rJ.sum(1)
     F = J * (~locked)[..., None]
@@ -466,7 +473,7 @@ def _ambiguous(x: np.ndarray, tol) -> np.ndarray:
     return (x > tol / GUARD) & (x < tol * GUARD)
 
 
-def _budget(J, actuable, kmax):
+def _budget(J, actuable, kmax, rC=None):
     """Per row: the smallest actuated subset (≤ kmax) with least uncontrollable DOF.
 
     The pick of :func:`_budget_exhaustive` (first in ``(size, combinations)`` order
@@ -487,9 +494,10 @@ def _budget(J, actuable, kmax):
     ``(f, |S|, lexicographic)`` gives the exhaustive pick.  Pivot sets are tried only
     for rows the empty one leaves below the bound ``min(kmax, d)``.
 
-    Returns the ``(B, m, kc)`` pick, ``ill`` (rows whose decisions rest on a singular
-    value or residual within ``GUARD`` of its tolerance: decided, but flagged) and the
-    rows whose limbs see more than ``QMAX`` idle dimensions (exhaustive path).
+    ``rC`` is :func:`_coupling_rank` of ``J`` when already known.  Returns the
+    ``(B, m, kc)`` pick, ``ill`` (rows whose decisions rest on a singular value or residual
+    within ``GUARD`` of its tolerance: decided, but flagged) and the rows whose limbs see
+    more than ``QMAX`` idle dimensions (exhaustive path).
     """
     B, m, kc, _ = J.shape
     n = m * kc
@@ -506,7 +514,8 @@ def _budget(J, actuable, kmax):
     rA = (sA > tolA).sum(-1)
     ill |= _ambiguous(sA, tolA).any(1)
     d = 6 + rJ.sum(1) - rA
-    ill |= d != _intersection(J, rJ)  # the two rank routes to the object DOF disagree
+    # the two rank routes to the object DOF disagree
+    ill |= d != rJ.sum(1) - (_coupling_rank(J) if rC is None else rC)
     # only the columns some row can actuate
     cols = np.flatnonzero(P.any(0))
     nc = len(cols)
@@ -727,7 +736,7 @@ def _first_order_primitives(ca: ChoiceArrays, scale, J0, rJ0, F, rF, keys=None) 
     tangent test passed (elsewhere the verdict is no).  Both give the same matrices to the
     same factorizations as testing every row.
     """
-    B, m, kc, _ = J0.shape
+    B, m = J0.shape[:2]
     npr = len(ca.prim_basis)
     prims = np.zeros((B, npr), bool)
     if npr:
@@ -740,17 +749,21 @@ def _first_order_primitives(ca: ChoiceArrays, scale, J0, rJ0, F, rF, keys=None) 
         Ps = np.broadcast_to(P, (B, npr, kp, 6)).copy()
         Ps[..., 3:] /= scale[:, None, None, None]
         # tangent of P inside every limb's twist span at the reference
+        # (limb by limb, only the pairs still in: a failed limb decides the pair)
         tangent = np.broadcast_to(rP > 0, (B, npr)).copy()
         for i in range(m):
+            bi, ki = np.nonzero(tangent)
+            if not len(bi):
+                break
             if keys is None:
-                rep, inv = np.arange(B), np.arange(B)
+                rep, inv = np.arange(len(bi)), np.arange(len(bi))
             else:
-                _, rep, inv = np.unique(np.column_stack([keys[:, i], scale]), axis=0,
+                _, rep, inv = np.unique(np.column_stack([keys[bi, i], scale[bi], ki]), axis=0,
                                         return_index=True, return_inverse=True)
                 inv = inv.reshape(-1)
-            stacked = np.concatenate(
-                [Ps[rep], np.broadcast_to(J0[rep, i][:, None], (len(rep), npr, kc, 6))], 2)
-            tangent &= (linalg.batch_rank(stacked) == rJ0[rep, i][:, None])[inv]
+            br, kr = bi[rep], ki[rep]
+            stacked = np.concatenate([Ps[br, kr], J0[br, i]], 1)
+            tangent[bi, ki] = (linalg.batch_rank(stacked) == rJ0[br, i])[inv]
         # dim(P ∩ uncontrollable twists) at the generic configuration, where it decides
         bi, ki = np.nonzero(tangent)
         if len(bi):
@@ -786,11 +799,12 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True, row
         theta = np.zeros((B, m * kc))
         g = np.broadcast_to(np.eye(4), (B, 4, 4)).copy()
         converged, J = np.ones(B, bool), J0.copy()
+    rC = _coupling_rank(J)
     if pol.policy == "budget":
-        act, ill, _ = _budget(J, ca.actuable[L], pol.max)
+        act, ill, _ = _budget(J, ca.actuable[L], pol.max, rC)
     else:
         act, ill = ca.actuated[L], np.zeros(B, bool)
-    cfg, obj, idle, unc, _, F, rF = _dims(J, valid, act)
+    cfg, obj, idle, unc, _, F, rF = _dims(J, valid, act, rC)
     if perturb:
         rcfg, robj, ridle, runc, rJ0, F0, rF0 = _dims(J0, valid, act)
     else:
