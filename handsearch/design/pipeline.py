@@ -26,7 +26,8 @@ Stages:
    column marks the judged rows).  The verified rows of the final top then get
    :func:`handsearch.analysis.analyze.analyze` (composition, verdict, derivation;
    ``stage = 'full'``, cached in ``OUT/checkpoint/full/``): only rows that end in the top.
-4. **export** -- :mod:`handsearch.report`.
+4. **export** -- :mod:`handsearch.report`; the pool of ``--jobs`` workers draws the top's
+   pictures meanwhile.
 
 Spaces with ``sample: N`` are sampled instead (N seeded random layouts, deduped by key).
 """
@@ -41,6 +42,7 @@ import shutil
 import signal
 import sys
 import time
+from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -151,6 +153,11 @@ def _full_task(task) -> tuple[str, dict]:
 def _finite_task(task) -> np.ndarray:
     L, seed, mask = task
     return finite_refuted(_CAT, L, seed=seed, mask=mask)
+
+
+def _draw_task(task) -> None:
+    hand, path, title = task
+    drawings.draw_hand(hand, path, title)
 
 
 # -------------------------------------------------------------------------- helpers
@@ -372,7 +379,8 @@ class _Refiner:
         bar.set_description(f"full analysis {self.space.name}")
         keys = [k for k in ranked.head(top)["key"] if k in self.judged and self.judged[k].get("stage") != "failed"]
         bar.reset(total=len(keys))
-        step = max(1, self.jobs)
+        # all at once (the pool balances them) unless the clock is checked between batches
+        step = max(1, self.jobs) if self.time_limit is not None else max(1, len(keys))
         for i in range(0, len(keys), step):
             if self.out_of_time():
                 self.stopped = self.stopped or f"--time-limit {self.time_limit:g}"
@@ -452,9 +460,13 @@ def _screen_stage(space: Space, tasks, total: int, ck: Path, pool, progress: boo
     return df, screened_now, int(sum(sizes[t[1]] for t in todo)), t_screen
 
 
-def _write_top(ranked: pd.DataFrame, cat, space: Space, out: Path, top: int, seed: int, report: bool, ref) -> list:
-    """Stage 4: the hand files and drawings of the top, and the report's details of each row."""
-    details, hands = [], []
+def _write_top(ranked: pd.DataFrame, cat, space: Space, out: Path, top: int, seed: int, report: bool, ref,
+               pool=None) -> tuple[list, Iterator]:
+    """Stage 4: the hand files and drawings of the top, and the report's details of each row.
+
+    Returns the details and the drawings to wait for: a pool draws them meanwhile (without
+    one they are drawn while the iterator is consumed)."""
+    details, hands, draw = [], [], []
     for _, r in ranked.head(top).iterrows():
         rk = int(r["rank"])
         hand = generate.build_hand(cat, [int(c) for c in str(r["choices"]).split()],
@@ -465,13 +477,14 @@ def _write_top(ranked: pd.DataFrame, cat, space: Space, out: Path, top: int, see
         hands.append((rk, hand, header))
         fig = f"figures/rank-{rk:04d}.png"
         if report:
-            drawings.draw_hand(hand, out / fig, f"#{rk} {r['key']}")
+            draw.append((hand, out / fig, f"#{rk} {r['key']}"))
         d = dict(ref.final.get(r["key"]) or ref.judged.get(r["key"]) or {})
         d.update(rank=rk, key=r["key"], figure=fig, hand=f"hands/rank-{rk:04d}.yaml", dexterity=r["dexterity"],
                  stage=r["stage"], verified=bool(r["verified"]))
         details.append(d)
+    drawn = _map(pool, _draw_task, draw)  # a pool starts drawing now
     tables.write_hands(hands, out)
-    return details
+    return details, drawn
 
 
 def enumerate_space(
@@ -518,35 +531,37 @@ def enumerate_space(
         ref = _Refiner(space, cat, df, ck, pool, jobs, seed, top, progress, judge_limit, time_limit)
         ranked = ref.run()
         t_full = time.perf_counter() - t2
+
+        # export (the pool draws the top's pictures)
+        t3 = time.perf_counter()
+        counts = {
+            "raw": cat.raw, "candidates": int(sum(cat.segment_sizes)), "streamed": total,
+            "unique": len(ranked) if limit is None and space.sample is None else None,
+            "screened": len(ranked), "screened_now": screened_now,
+            "streamed_now": streamed_now,
+            "feasible": int(ranked["feasible"].sum()) if len(ranked) else 0,
+            "full": int((ranked["stage"] == "full").sum()) if len(ranked) else 0,
+            "reference_singular": int(ranked["reference_singular"].sum()) if len(ranked) else 0,
+            "not_converged": int((~ranked["converged"].astype(bool)).sum()) if len(ranked) else 0,
+            **ref.counts(ranked),
+        }
+        full = {**ref.judged, **ref.final}
+        failed = [{"key": k, "failure": d.get("failure", "")} for k, d in sorted(full.items()) if d.get("stage") == "failed"]
+        counts["failed"] = len(failed)
+        warning = top_warning(counts, top)
+        if warning:  # the CLI prints it (RunSummary.warning); every output file carries it
+            log.info("%s", warning)
+        title = f"handsearch enumerate {space.name}"
+        details, drawn = _write_top(ranked, cat, space, out, top, seed, report, ref, pool)
+        tables.write_tables(ranked, out)
+        tables.write_markdown(ranked, out, title, counts, warning=warning)
+        if report:
+            html.write_report(ranked, out, title, counts, details, warning=warning)
+        for _ in drawn:  # the drawings' errors surface here
+            pass
     finally:
         if pool is not None:
             pool.shutdown()
-
-    # export
-    t3 = time.perf_counter()
-    counts = {
-        "raw": cat.raw, "candidates": int(sum(cat.segment_sizes)), "streamed": total,
-        "unique": len(ranked) if limit is None and space.sample is None else None,
-        "screened": len(ranked), "screened_now": screened_now,
-        "streamed_now": streamed_now,
-        "feasible": int(ranked["feasible"].sum()) if len(ranked) else 0,
-        "full": int((ranked["stage"] == "full").sum()) if len(ranked) else 0,
-        "reference_singular": int(ranked["reference_singular"].sum()) if len(ranked) else 0,
-        "not_converged": int((~ranked["converged"].astype(bool)).sum()) if len(ranked) else 0,
-        **ref.counts(ranked),
-    }
-    full = {**ref.judged, **ref.final}
-    failed = [{"key": k, "failure": d.get("failure", "")} for k, d in sorted(full.items()) if d.get("stage") == "failed"]
-    counts["failed"] = len(failed)
-    warning = top_warning(counts, top)
-    if warning:  # the CLI prints it (RunSummary.warning); every output file carries it
-        log.info("%s", warning)
-    title = f"handsearch enumerate {space.name}"
-    tables.write_tables(ranked, out)
-    tables.write_markdown(ranked, out, title, counts, warning=warning)
-    details = _write_top(ranked, cat, space, out, top, seed, report, ref)
-    if report:
-        html.write_report(ranked, out, title, counts, details, warning=warning)
     t_export = time.perf_counter() - t3
     timings = {"catalog_s": round(t_cat, 3), "screen_s": round(t_screen, 3),
                "screen_rate_per_core": round(screened_now / max(t_screen, 1e-9) / jobs) if screened_now else None,
