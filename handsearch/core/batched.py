@@ -23,11 +23,14 @@ __all__ = ["adjoint_apply_batch", "exp6_batch", "inv_batch", "log6_batch"]
 
 
 def _hat(w: np.ndarray) -> np.ndarray:
-    z = np.zeros(w.shape[:-1])
-    return np.stack(
-        [np.stack([z, -w[..., 2], w[..., 1]], -1),
-         np.stack([w[..., 2], z, -w[..., 0]], -1),
-         np.stack([-w[..., 1], w[..., 0], z], -1)], -2)
+    W = np.zeros(w.shape[:-1] + (3, 3))
+    W[..., 0, 1] = -w[..., 2]
+    W[..., 0, 2] = w[..., 1]
+    W[..., 1, 0] = w[..., 2]
+    W[..., 1, 2] = -w[..., 0]
+    W[..., 2, 0] = -w[..., 1]
+    W[..., 2, 1] = w[..., 0]
+    return W
 
 
 def exp6_batch(xi: np.ndarray) -> np.ndarray:
@@ -37,9 +40,10 @@ def exp6_batch(xi: np.ndarray) -> np.ndarray:
     small = th < 1e-3
     t = np.where(small, 1.0, th)
     t2 = th * th
-    a = np.where(small, 1 - t2 / 6 + t2 * t2 / 120, np.sin(t) / t)
+    st = np.sin(t)
+    a = np.where(small, 1 - t2 / 6 + t2 * t2 / 120, st / t)
     b = np.where(small, 0.5 - t2 / 24 + t2 * t2 / 720, (1 - np.cos(t)) / t**2)
-    c = np.where(small, 1 / 6 - t2 / 120 + t2 * t2 / 5040, (t - np.sin(t)) / t**3)
+    c = np.where(small, 1 / 6 - t2 / 120 + t2 * t2 / 5040, (t - st) / t**3)
     W = _hat(w)
     W2 = W @ W
     eye = np.eye(3)
@@ -79,7 +83,15 @@ def inv_batch(g: np.ndarray) -> np.ndarray:
 
 
 def adjoint_apply_batch(g: np.ndarray, xi: np.ndarray) -> np.ndarray:
+    """Stacked ``Ad(g) ξ``."""
     R, p = g[..., :3, :3], g[..., :3, 3]
-    w = (R @ xi[..., :3, None])[..., 0]
-    v = np.cross(p, w) + (R @ xi[..., 3:, None])[..., 0]
-    return np.concatenate([w, v], -1)
+    out = np.empty(np.broadcast_shapes(g.shape[:-2], xi.shape[:-1]) + (6,))
+    w = out[..., :3]
+    w[...] = (R @ xi[..., :3, None])[..., 0]
+    out[..., 3:] = (R @ xi[..., 3:, None])[..., 0]
+    # p × w, component by component (the products and differences of np.cross)
+    p0, p1, p2, w0, w1, w2 = p[..., 0], p[..., 1], p[..., 2], w[..., 0], w[..., 1], w[..., 2]
+    out[..., 3] += p1 * w2 - p2 * w1
+    out[..., 4] += p2 * w0 - p0 * w2
+    out[..., 5] += p0 * w1 - p1 * w0
+    return out

@@ -184,13 +184,12 @@ def choice_arrays(cat: Catalog) -> ChoiceArrays:
 def _limbs(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Spatial Jacobians ``(B, m, KC, 6)`` and end displacements ``(B, m, 4, 4)``."""
     B, m, kc, _ = tw.shape
-    g = np.broadcast_to(np.eye(4), (B, m, 4, 4)).copy()
-    J = np.empty_like(tw)
     E = exp6_batch(tw * theta[..., None])
-    for j in range(kc):
-        J[:, :, j] = adjoint_apply_batch(g, tw[:, :, j])
-        g = g @ E[:, :, j]
-    return J, g
+    G = np.empty((B, m, kc, 4, 4))  # G[..., j]: the displacement before coordinate j
+    G[:, :, 0] = np.eye(4)
+    for j in range(kc - 1):
+        np.matmul(G[:, :, j], E[:, :, j], out=G[:, :, j + 1])
+    return adjoint_apply_batch(G, tw), G[:, :, kc - 1] @ E[:, :, kc - 1]
 
 
 def _closure(J: np.ndarray) -> np.ndarray:
