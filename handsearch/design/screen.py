@@ -318,14 +318,14 @@ def _irregular(tw, theta, g, J, valid, z, m, kc) -> np.ndarray:
     """
     d = _kernel_step(J, valid, z, m, kc)
     d *= REG_STEP / STEP
-    bad = np.zeros(len(theta), bool)
-    for sign in (1.0, -1.0):
-        th1 = theta + sign * d[:, : m * kc]
-        g1 = exp6_batch(sign * d[:, m * kc :]) @ g
-        th2, _, res, _, _ = _project(tw, th1, g1)
-        moved = np.linalg.norm(th2 - th1, axis=1)
-        bad |= (moved > REG_RATIO * REG_STEP) | ~(res < 1e3 * NEWTON_TOL)
-    return bad
+    B = len(theta)
+    # both senses in one projection (rows are projected independently)
+    th1 = np.concatenate([theta + 1.0 * d[:, : m * kc], theta + -1.0 * d[:, : m * kc]])
+    g1 = np.concatenate([exp6_batch(1.0 * d[:, m * kc :]) @ g, exp6_batch(-1.0 * d[:, m * kc :]) @ g])
+    th2, _, res, _, _ = _project(np.concatenate([tw, tw]), th1, g1)
+    moved = np.linalg.norm(th2 - th1, axis=1)
+    bad = (moved > REG_RATIO * REG_STEP) | ~(res < 1e3 * NEWTON_TOL)
+    return bad[:B] | bad[B:]
 
 
 def _kernel_step(J, valid, z, m, kc):
