@@ -132,11 +132,15 @@ def test_sigkill_and_resume(tmp_path):
     assert (out / "ranked.csv").read_bytes() == (tmp_path / "ref" / "ranked.csv").read_bytes()
 
 
-def test_csv_identical_for_jobs_1_and_2(tmp_path):
-    a = _run(tmp_path / "j1", top=2, jobs=1, chunk_size=8)
-    b = _run(tmp_path / "j2", top=2, jobs=2, chunk_size=8)
+def test_csv_and_drawings_identical_for_jobs_1_and_2(tmp_path):
+    a = _run(tmp_path / "j1", top=2, jobs=1, chunk_size=8, report=True)
+    b = _run(tmp_path / "j2", top=2, jobs=2, chunk_size=8, report=True)  # the pool draws
     assert (tmp_path / "j1" / "ranked.csv").read_bytes() == (tmp_path / "j2" / "ranked.csv").read_bytes()
     assert a.counts == b.counts
+    figs = sorted(p.name for p in (tmp_path / "j1" / "figures").glob("*.png"))
+    assert figs == ["rank-0001.png", "rank-0002.png"]
+    for f in figs:
+        assert (tmp_path / "j1" / "figures" / f).read_bytes() == (tmp_path / "j2" / "figures" / f).read_bytes()
 
 
 def test_report_and_manifest(tmp_path):

@@ -58,6 +58,70 @@ def test_batched_exp_log_match_screws():
         assert np.allclose(batched.log6_batch(g[k][None])[0], screws.log6(g[k]), atol=1e-9)
 
 
+def _cross_adjoint(g, xi):
+    """``Ad(g) ξ`` as first written (np.cross, concatenate): the kernels must give its bits."""
+    R, p = g[..., :3, :3], g[..., :3, 3]
+    w = (R @ xi[..., :3, None])[..., 0]
+    return np.concatenate([w, np.cross(p, w) + (R @ xi[..., 3:, None])[..., 0]], -1)
+
+
+def _stack_hat(w):
+    z = np.zeros(w.shape[:-1])
+    return np.stack([np.stack([z, -w[..., 2], w[..., 1]], -1), np.stack([w[..., 2], z, -w[..., 0]], -1),
+                     np.stack([-w[..., 1], w[..., 0], z], -1)], -2)
+
+
+def test_batched_kernels_bit_identical_to_plain_numpy():
+    """The fewer-call kernels do the same floating-point operations as the plain ones:
+    the screen's walk (and so its figures) depends on their last bits."""
+    rng = np.random.default_rng(3)
+    tw = rng.standard_normal((40, 3, 5, 6))
+    tw[:, :, -1] = 0.0  # padding columns
+    tw[:4, :, 1, :3] = 0.0  # translations
+    theta = rng.standard_normal((40, 3, 5)) * 0.4
+    J, g = screen._limbs(tw, theta)
+    E = batched.exp6_batch(tw * theta[..., None])
+    g_ref = np.broadcast_to(np.eye(4), (40, 3, 4, 4)).copy()
+    J_ref = np.empty_like(tw)
+    for j in range(5):
+        J_ref[:, :, j] = _cross_adjoint(g_ref, tw[:, :, j])
+        g_ref = g_ref @ E[:, :, j]
+    assert np.array_equal(J, J_ref) and np.array_equal(g, g_ref)
+    w = rng.standard_normal((7, 4, 3))
+    assert np.array_equal(batched._hat(w), _stack_hat(w))
+    h = rng.standard_normal((9, 4, 4))
+    assert np.array_equal(batched.adjoint_apply_batch(h, tw[:9, 0, 0]), _cross_adjoint(h, tw[:9, 0, 0]))
+
+
+def test_primitive_tests_by_key_equal_row_by_row():
+    """Tangent tests factorised once per (choice, scale, primitive) give every row's answer."""
+    cat, L = _sample("search_spaces/two_finger.yaml", 300, seed=4, chunk=7)
+    ca = screen.choice_arrays(cat)
+    tw, scale, _ = screen.scaled_twists(cat, ca, L)
+    rJ = linalg.batch_rank(np.swapaxes(tw, -1, -2))
+    F = tw * (~ca.actuated[L])[..., None]
+    rF = linalg.batch_rank(np.swapaxes(F, -1, -2))
+    keyed = screen._first_order_primitives(ca, scale, tw, rJ, F, rF, L)
+    plain = screen._first_order_primitives(ca, scale, tw, rJ, F, rF)
+    # every row, every limb, every primitive (the tests as first written)
+    B, m = L.shape
+    npr = len(ca.prim_basis)
+    P = np.zeros((npr, 6, 6))
+    rP = np.array([linalg.batch_rank(b[None])[0] if len(b) else 0 for b in ca.prim_basis])
+    for k, b in enumerate(ca.prim_basis):
+        P[k, : len(b)] = b
+    Ps = np.broadcast_to(P, (B, npr, 6, 6)).copy()
+    Ps[..., 3:] /= scale[:, None, None, None]
+    stacked = np.concatenate([np.broadcast_to(Ps[:, :, None], (B, npr, m, 6, 6)),
+                              np.broadcast_to(tw[:, None], (B, npr, m) + tw.shape[2:])], 3)
+    tangent = (linalg.batch_rank(stacked) == rJ[:, None, :]).all(-1)
+    ext = np.swapaxes(Ps.reshape(B * npr, 6, 6), -1, -2)
+    ov = screen._intersection(np.repeat(F, npr, 0), np.repeat(rF, npr, 0), ext, np.tile(rP, B)).reshape(B, npr)
+    every = tangent & (ov == 0) & (rP > 0)[None, :]
+    assert keyed.any() and not keyed.all()
+    assert np.array_equal(keyed, every) and np.array_equal(plain, every)
+
+
 def test_dexterity_range_and_rank():
     cat, L = _sample("search_spaces/two_finger.yaml", 200, chunk=3)
     r = screen.screen(cat, L, perturb=False)
