@@ -111,7 +111,10 @@ def _one(task) -> dict:
     label = sampler + ("+local" if local else "") + ("" if judge else " (screen only)")
     return {"sampler": label, "seed": seed, "order": order, "trials": n_done, "distinct": len(first),
             "wall_s": round(wall, 1), "ask_ms_per_trial": round(1000 * tm["ask_s"] / max(1, n_done), 1),
-            "screen_ms_per_layout": round(1000 * tm["screen_s"] / max(1, len(first)), 1)}
+            "screen_ms_per_layout": round(1000 * tm["screen_s"] / max(1, len(first)), 1),
+            # the sampler's whole overhead against the whole cost of evaluating (screen,
+            # finite test and judge), seconds over the run
+            "ask_s": round(tm["ask_s"], 1), "evaluate_s": round(tm["screen_s"] + tm["judge_s"], 1)}
 
 
 def bench_search(space: str = "search_spaces/two_finger.yaml", truth: str = "results/two_finger/ranked.csv",
@@ -136,9 +139,11 @@ def bench_search(space: str = "search_spaces/two_finger.yaml", truth: str = "res
     else:
         runs = [_one(t) for t in tasks]
     rows = []
+    marks = tuple(m for m in MARKS if m < evals) + (evals,)  # recalls only where the runs reach
     screen_ms = np.median([r["screen_ms_per_layout"] for r in runs]) if runs else float("nan")
     for r in runs:
-        rows.append({**{k: v for k, v in r.items() if k != "order"}, **metrics(r["order"], best, first=firsts)})
+        rows.append({**{k: v for k, v in r.items() if k != "order"},
+                     **metrics(r["order"], best, marks=marks, first=firsts)})
     keys = list(df["key"])
     for seed in seed_list:
         # the whole permutation: the evaluations to rank 1 and to 10 of the top are exact
@@ -146,13 +151,14 @@ def bench_search(space: str = "search_spaces/two_finger.yaml", truth: str = "res
         order = list(np.random.default_rng(seed).permutation(keys))
         rows.append({"sampler": "uniform", "seed": seed, "trials": evals, "distinct": evals,
                      "wall_s": round(evals * screen_ms / 1000, 1), "ask_ms_per_trial": 0.0,
-                     "screen_ms_per_layout": screen_ms, **metrics(order, best, first=firsts)})
+                     "screen_ms_per_layout": screen_ms, **metrics(order, best, marks=marks, first=firsts)})
     return pd.DataFrame(rows)
 
 
 def _summary(df: pd.DataFrame, evals: int) -> list[str]:
     lines = []
     need = next(c for c in df.columns if c.startswith("to_") and c != "to_rank1")
+    last = [c for c in df.columns if c.startswith("recall@")][-1]
     med = {}
     for s, g in df.groupby("sampler", sort=False):
         r1 = g["to_rank1"].dropna()
@@ -161,14 +167,17 @@ def _summary(df: pd.DataFrame, evals: int) -> list[str]:
         lines.append(f"{s}: rank-1 found in {len(r1)}/{len(g)} seeds (median {r1.median() if len(r1) else '-'}, "
                      f"max {r1.max() if len(r1) else '-'} evaluations; within 1500 in "
                      f"{int((g['to_rank1'].fillna(np.inf) <= 1500).sum())}/{len(g)}); {need}: median "
-                     f"{n10.median() if len(n10) else '-'} ({len(n10)}/{len(g)} seeds within {evals}); "
-                     f"recall@{min(3000, evals)} median "
-                     f"{g[[c for c in g.columns if c.startswith('recall@')][-1]].median()}")
+                     f"{n10.median() if len(n10) else '-'} ({int((g[need] <= evals).sum())}/{len(g)} seeds within "
+                     f"{evals}); {last} median {g[last].median()}")
     if "uniform" in med:
         for s, m in med.items():
             if s != "uniform" and np.isfinite(m):
                 ratio = med["uniform"] / m if np.isfinite(med["uniform"]) else float("inf")
                 lines.append(f"{s}: {ratio:.1f}x fewer evaluations than uniform to reach {need.removeprefix('to_')}")
+        for s, g in df.groupby("sampler", sort=False):
+            if s != "uniform" and "ask_s" in g and g["ask_s"].notna().all():
+                lines.append(f"{s}: sampler overhead {g['ask_s'].sum():.0f} s against {g['evaluate_s'].sum():.0f} s "
+                             f"evaluating ({g['ask_s'].sum() / max(g['evaluate_s'].sum(), 1e-9):.2f}x)")
     return lines
 
 
