@@ -45,7 +45,7 @@ def _plain(seed):
 
 def test_shared_fit_draws_what_optuna_draws():
     cache = FitCache()
-    assert _run(lambda s: make_sampler("tpe", s, cache)) == _run(_plain)
+    assert _run(lambda s: make_sampler("tpe", s, cache, lazy=False)) == _run(_plain)
     assert cache.reused > 0  # the later asks of a batch reused its first ask's fit
 
 
@@ -62,8 +62,25 @@ def _run_two_objectives(make):
 
 
 def test_shared_fit_without_constraints_and_with_two_objectives():
-    assert _run(lambda s: make_sampler("tpe", s, FitCache()), constraint=False) == _run(_plain, constraint=False)
-    assert _run_two_objectives(lambda s: make_sampler("tpe", s, FitCache())) == _run_two_objectives(_plain)
+    assert _run(lambda s: make_sampler("tpe", s, FitCache(), lazy=False), constraint=False) == \
+        _run(_plain, constraint=False)
+    assert _run_two_objectives(lambda s: make_sampler("tpe", s, FitCache(), lazy=False)) == \
+        _run_two_objectives(_plain)
+
+
+def test_lazy_draws_are_reproducible_and_read_only_the_groups_used():
+    first = _run(lambda s: make_sampler("tpe", s, FitCache()))
+    assert first == _run(lambda s: make_sampler("tpe", s, FitCache()))
+    study = optuna.create_study(direction="maximize")
+    for i in range(20):
+        study.sampler = make_sampler("tpe", i, FitCache())
+        t = study.ask()
+        study.tell(t, _conditional(t))
+    t = study.ask()
+    v = _conditional(t)  # reads one chain's axis group of the three
+    rel = t._relative_params
+    assert 0 < rel.drawn < len(rel._groups) and all(k in t.params for k in dict.keys(rel))
+    study.tell(t, v)
 
 
 def test_constant_liar_is_refused_and_unknown_samplers_named():

@@ -14,7 +14,9 @@ the samplers of one search share: the fit is computed once per set of completed 
 reused by every ask until a trial completes.  Only the draw (the candidates and the
 acquisition function) uses the sampler's own random state, so the draws are the same as an
 uncached sampler's with the same seed, parameter for parameter
-(``tests/test_samplers.py`` checks it).
+(``tests/test_samplers.py`` checks it).  The search also draws lazily (:class:`_LazyGroups`):
+a trial draws only the parameter groups its layout reads, a tenth of them on ``two_finger``
+-- other draws than optuna's eager ones, as reproducible.
 
 Examples
 --------
@@ -79,18 +81,61 @@ class FitCache:
         return value
 
 
+class _LazyGroups(dict):
+    """The relative parameters of a trial, each group drawn when a parameter of it is first read.
+
+    Optuna's grouped TPE draws every group of the study's search space for every trial, but
+    a layout reads only the groups of its own chains (3 or 4 of the 40 of ``two_finger``).
+    ``name in`` answers from the groups' names without drawing; reading a name draws its
+    whole group.  The draws follow the order in which the trial reads its parameters, which
+    is fixed by the parameters themselves, so a seeded search stays reproducible.
+    """
+
+    def __init__(self, groups: list[dict], draw) -> None:
+        super().__init__()
+        self._where = {name: i for i, g in enumerate(groups) for name in g}
+        self._groups, self._draw, self._done = groups, draw, set()
+        self.drawn = 0  #: groups drawn so far
+
+    def __contains__(self, name) -> bool:
+        return name in self._where
+
+    def __getitem__(self, name):
+        i = self._where[name]
+        if i not in self._done:
+            self._done.add(i)
+            self.drawn += 1
+            self.update(self._draw(self._groups[i]))
+        return dict.__getitem__(self, name)
+
+
 class BatchTPESampler(optuna.samplers.TPESampler):
     """Optuna's TPE (grouped, multivariate, no constant liar) with its fit in a :class:`FitCache`.
 
     Only ``constant_liar=False`` is supported: the fit then depends on the completed trials
-    alone (running trials are not part of it), which is what makes it shareable.
+    alone (running trials are not part of it), which is what makes it shareable.  With
+    ``lazy`` (the search's choice) a trial draws only the parameter groups it reads
+    (:class:`_LazyGroups`); without it, the draws are optuna's, parameter for parameter.
     """
 
-    def __init__(self, *args, cache: FitCache | None = None, **kwargs) -> None:
+    def __init__(self, *args, cache: FitCache | None = None, lazy: bool = False, **kwargs) -> None:
         if kwargs.get("constant_liar"):
             raise ValueError("BatchTPESampler: the constant liar makes a fit depend on running trials")
         super().__init__(*args, **kwargs)
         self._cache = cache if cache is not None else FitCache()
+        self._lazy = lazy
+
+    def sample_relative(self, study, trial, search_space):
+        if not (self._lazy and self._group and self._search_space_group is not None):
+            return super().sample_relative(study, trial, search_space)
+        if not search_space or len(self._completed(study)) < self._n_startup_trials:
+            return {}
+        groups = []
+        for sub in self._search_space_group.search_spaces:
+            g = {name: d for name, d in sorted(sub.items()) if not d.single() and name in search_space}
+            if g:
+                groups.append(g)
+        return _LazyGroups(groups, lambda g: self._sample_relative(study, trial, g))
 
     def _completed(self, study):
         return study._get_trials(deepcopy=False, states=_STATES, use_cache=True)
@@ -122,17 +167,19 @@ class BatchTPESampler(optuna.samplers.TPESampler):
         return ret
 
 
-def make_sampler(name: str, seed: int, cache: FitCache | None = None) -> optuna.samplers.BaseSampler:
+def make_sampler(name: str, seed: int, cache: FitCache | None = None, lazy: bool = True) -> optuna.samplers.BaseSampler:
     """The sampler ``name`` (one of :data:`SAMPLERS`) seeded with ``seed``.
 
     ``tpe`` is grouped multivariate TPE (:class:`BatchTPESampler`; give the samplers of one
-    search the same ``cache``), ``nsga2`` NSGA-II, ``random`` uniform draws, ``gp`` optuna's
-    Gaussian-process sampler (it needs ``torch``).
+    search the same ``cache``; ``lazy``: draw only the groups a trial reads), ``nsga2``
+    NSGA-II, ``random`` uniform draws, ``gp`` optuna's Gaussian-process sampler (it needs
+    ``torch``).
     """
     if name == "tpe":
         with warnings.catch_warnings():  # group and multivariate are "experimental" in optuna
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            return BatchTPESampler(multivariate=True, group=True, seed=seed, constant_liar=False, cache=cache)
+            return BatchTPESampler(multivariate=True, group=True, seed=seed, constant_liar=False, cache=cache,
+                                   lazy=lazy)
     if name == "nsga2":
         return optuna.samplers.NSGAIISampler(seed=seed)
     if name == "random":
