@@ -444,7 +444,7 @@ def search(
 def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, batch, top, progress, judge,
           distinct=None, local=True) -> dict:
     """The ask → screen → judge → tell loop; returns seconds spent asking (the sampler's
-    overhead, drawing included), screening, judging and telling."""
+    overhead: drawing, and choosing the local moves), screening, judging and telling."""
     from tqdm import tqdm
 
     spent = {"ask_s": 0.0, "screen_s": 0.0, "judge_s": 0.0, "tell_s": 0.0}
@@ -481,9 +481,12 @@ def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, bat
                 key = t.user_attrs.get("key")
                 if key is not None and key not in rows and "row" in t.user_attrs:
                     rows[key] = t.user_attrs["row"]
-            if local and judge and top > 0 and not waiting and \
-                    _queue_local(study, plan, rows, topk, slots, room, batch, done, moves):
-                continue  # ask the queued neighbours with the batch
+            if local and judge and top > 0 and not waiting:
+                tl = time.perf_counter()
+                queued = _queue_local(study, plan, rows, topk, slots, room, batch, done, moves)
+                spent["ask_s"] += time.perf_counter() - tl  # choosing local moves is the sampler's work
+                if queued:
+                    continue  # ask the queued neighbours with the batch
             asked: list[tuple[optuna.Trial, Layout]] = []
             plan_asks = [None] * waiting + fresh_slots  # queued trials first (optuna pops them first)
             capped = False
