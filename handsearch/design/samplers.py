@@ -42,6 +42,7 @@ from typing import Any
 
 import optuna
 from optuna.samplers._tpe.sampler import _split_trials
+from optuna.search_space.group_decomposed import _SearchSpaceGroup
 from optuna.trial import TrialState
 
 from handsearch.errors import HandsearchError
@@ -67,6 +68,20 @@ class FitCache:
         self._entries: dict[Any, Any] = {}
         self.fits = 0
         self.reused = 0
+        # the group decomposition, updated with each newly completed trial (not dropped)
+        self._groups = _SearchSpaceGroup()
+        self._grouped: set[int] = set()
+
+    def groups(self, trials) -> list[dict]:
+        """The group decomposition of the search space of ``trials`` (optuna's), kept up to
+        date incrementally: each completed trial is added once.  The partition does not
+        depend on the order trials are added in; the order of the groups may, which only the
+        eager draw reads."""
+        for t in trials:
+            if t.number not in self._grouped:
+                self._grouped.add(t.number)
+                self._groups.add_distributions(t.distributions)
+        return self._groups.search_spaces
 
     def get(self, trials, what, compute):
         """The entry ``what`` for the completed ``trials``, computed by ``compute()`` once."""
@@ -141,6 +156,14 @@ class BatchTPESampler(optuna.samplers.TPESampler):
         return study._get_trials(deepcopy=False, states=_STATES, use_cache=True)
 
     def infer_relative_search_space(self, study, trial):
+        if self._lazy and self._group:
+            trials = self._completed(study)
+            spaces = self._cache.get(trials, "groups", lambda: self._cache.groups(trials))
+            group = _SearchSpaceGroup()
+            group._search_spaces = spaces  # a snapshot: add_distributions builds a new list
+            self._search_space_group = group
+            return {name: d for sub in spaces for name, d in sorted(sub.items()) if not d.single()}
+
         def compute():
             space = super(BatchTPESampler, self).infer_relative_search_space(study, trial)
             return space, self._search_space_group
