@@ -84,6 +84,7 @@ __all__ = [
     "SAMPLERS",
     "SearchResult",
     "distinct_rows",
+    "first_trials",
     "make_sampler",
     "objective_names",
     "objective_values",
@@ -328,19 +329,32 @@ def _open_study(st: Store, name: str, space: Space, text: str, config: dict, tom
     return study
 
 
-def distinct_rows(study: optuna.Study) -> tuple[dict[str, dict], dict[str, int], int]:
-    """Rows of the distinct layouts of a study, the trial index (among completed trials) that
-    first drew each, and the number of completed trials."""
-    rows: dict[str, dict] = {}
-    first: dict[str, int] = {}
-    done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    for i, t in enumerate(done):
+def _logical(t) -> tuple[int, int]:
+    """A trial's place in the run: its slot (kept by a retry), then its number."""
+    return (t.user_attrs.get(SLOT_ATTR, -1 - t.number), t.number)
+
+
+def first_trials(done) -> dict[str, optuna.trial.FrozenTrial]:
+    """Per key, the completed trial of the lowest slot that drew it (the same after a kill and
+    resume: the trial number of a retry is not)."""
+    out: dict = {}
+    for t in done:
         k = t.user_attrs.get("key")
-        if k is None:
-            continue
-        first.setdefault(k, i)
-        if k not in rows and "row" in t.user_attrs:
+        if k is not None and (k not in out or _logical(t) < _logical(out[k])):
+            out[k] = t
+    return out
+
+
+def distinct_rows(study: optuna.Study) -> tuple[dict[str, dict], dict[str, int], int]:
+    """Rows of the distinct layouts of a study, the slot (logical trial number) of the first
+    trial that drew each, and the number of completed trials."""
+    rows: dict[str, dict] = {}
+    done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    for t in done:
+        k = t.user_attrs.get("key")
+        if k is not None and k not in rows and "row" in t.user_attrs:
             rows[k] = t.user_attrs["row"]
+    first = {k: _logical(t)[0] for k, t in first_trials(done).items()}
     return rows, first, len(done)
 
 
@@ -476,6 +490,11 @@ def _loop(study, sp, plan, st, hb, ev, trials, timeout_s, t0, seed, sampler, bat
                 break
             slots = _free_slots(everything, c, batch)
             fresh_slots = slots[: max(0, room)]
+            queued = [t.user_attrs.get(SLOT_ATTR) for t in everything if t.state == TrialState.WAITING]
+            queued = [q for q in queued if q is not None and q >= 0]
+            if queued:  # queued trials (retries, local moves) finish their own batch first: a
+                # later batch's slots are drawn only once this one is told, as in a run never killed
+                fresh_slots = [q for q in fresh_slots if q // batch == min(queued) // batch]
             # rows other workers told since the last batch
             for t in done:
                 key = t.user_attrs.get("key")
@@ -658,12 +677,10 @@ def _over_cap(study, tr, cap: int) -> bool:
 
 
 def _params_by_key(done) -> dict[str, dict]:
-    out: dict[str, dict] = {}
-    for t in done:
-        k = t.user_attrs.get("key")
-        if k is not None:
-            out.setdefault(k, t.params)
-    return out
+    """Per key, the parameters of :func:`first_trials`' trial: several parameter sets can give
+    one canonical layout (palm symmetries), and this choice -- with what is built from it,
+    the judge's hand and the local moves -- is the same after a kill and resume."""
+    return {k: t.params for k, t in first_trials(done).items()}
 
 
 __all__ += ["RETRY_ATTR", "Evaluator", "judge_top"]

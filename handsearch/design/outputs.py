@@ -33,6 +33,7 @@ from handsearch.design.optimise import (
     _judge_task,
     _params_by_key,
     distinct_rows,
+    first_trials,
     judge_top,
     objective_names,
     objective_values,
@@ -117,7 +118,8 @@ def _table(study: optuna.Study, sp: Space, plan: Plan, ev: Evaluator, top: int, 
         par[idx] = pareto_mask(vals[idx], maxi)
     df["pareto"] = par
     # who drew the layout first: the sampler, or a local move (design/local.py)
-    df["sampler"] = ["local" if done[first[k]].user_attrs.get(LOCAL_ATTR) else sampler for k in df["key"]]
+    firsts = first_trials(done)
+    df["sampler"] = ["local" if firsts[k].user_attrs.get(LOCAL_ATTR) else sampler for k in df["key"]]
     ranked = score.rank(df, sp.rank_by, sp.constraints)
     ranked = ranked.sort_values(["feasible", "pareto"], ascending=[False, False], kind="mergesort")
     ranked = ranked.reset_index(drop=True)

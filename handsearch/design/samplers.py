@@ -37,6 +37,8 @@ Examples
 
 from __future__ import annotations
 
+import copy
+import itertools
 import warnings
 from typing import Any
 
@@ -45,12 +47,32 @@ from optuna.samplers._tpe.sampler import _split_trials
 from optuna.search_space.group_decomposed import _SearchSpaceGroup
 from optuna.trial import TrialState
 
+from handsearch.design.storage import SLOT_ATTR
 from handsearch.errors import HandsearchError
 
-__all__ = ["SAMPLERS", "BatchTPESampler", "FitCache", "make_sampler"]
+__all__ = ["SAMPLERS", "BatchTPESampler", "FitCache", "in_run_order", "make_sampler"]
 
 SAMPLERS = ("tpe", "nsga2", "random", "gp")
 _STATES = (TrialState.COMPLETE, TrialState.PRUNED)
+
+
+def in_run_order(trials: list) -> list:
+    """``trials`` in the order of the run: by slot (the logical number a retry keeps), then
+    number; renumbered ``0, 1, …`` in that order when it is not the numbers' own.
+
+    TPE reads the order of its observations (ties in the good/bad split, the weights of
+    older trials), and a trial retried after a kill gets a later number than the one it
+    replaces: ordered by slot, a resumed run fits what the uninterrupted one fits.
+    """
+    key = [(t.user_attrs.get(SLOT_ATTR, t.number), t.number) for t in trials]
+    if all(a <= b for a, b in itertools.pairwise(key)):
+        return trials
+    out = []
+    for i, (_, t) in enumerate(sorted(zip(key, trials), key=lambda kt: kt[0])):
+        c = copy.copy(t)
+        c._number = i
+        out.append(c)
+    return out
 
 
 class FitCache:
@@ -177,7 +199,8 @@ class BatchTPESampler(optuna.samplers.TPESampler):
         if self._gamma is None:
             self._gamma = optuna.samplers._tpe.sampler.default_gamma if len(study.directions) <= 1 \
                 else optuna.samplers._tpe.sampler.default_gamma_multiobjective
-        below, above = self._cache.get(trials, "split", lambda: _split_trials(study, trials, self._gamma(len(trials))))
+        ordered = self._cache.get(trials, "ordered", lambda: in_run_order(trials))
+        below, above = self._cache.get(trials, "split", lambda: _split_trials(study, ordered, self._gamma(len(ordered))))
         names = tuple((k, repr(v)) for k, v in search_space.items())
         mpe_below, mpe_above = self._cache.get(trials, ("parzen", names), lambda: (
             self._build_parzen_estimator(study, search_space, below, handle_below=True),

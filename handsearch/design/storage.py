@@ -257,8 +257,10 @@ def recover_stale(study: optuna.Study, st: Store) -> int:
         except optuna.exceptions.UpdateFinishedTrialError:
             continue
         if t.user_attrs.get(DRAWN_ATTR):  # else the slot is drawn afresh, with the same seed
-            study.enqueue_trial(t.params, user_attrs={RETRY_ATTR: t.number, SLOT_ATTR: t.user_attrs.get(SLOT_ATTR)},
-                                skip_if_exists=False)
+            attrs = {RETRY_ATTR: t.number, SLOT_ATTR: t.user_attrs.get(SLOT_ATTR)}
+            if t.user_attrs.get(LOCAL_ATTR):  # a local move stays one when retried
+                attrs[LOCAL_ATTR] = True
+            study.enqueue_trial(t.params, user_attrs=attrs, skip_if_exists=False)
         n += 1
     queued = len(study.get_trials(deepcopy=False, states=(TrialState.WAITING,))) - before
     if n or queued:
