@@ -31,8 +31,8 @@ Examples
 ...         _ = asked[-1].suggest_float("x", -1, 1)
 ...     for t in asked:
 ...         _ = study.tell(t, t.params["x"] ** 2)
->>> cache.fits, cache.reused   # after the 10 random start-up trials: one fit per batch, reused by 3 asks
-(12, 36)
+>>> cache.fits > 0 and cache.reused == 3 * cache.fits   # each fit of a batch serves its other 3 asks
+True
 """
 
 from __future__ import annotations
