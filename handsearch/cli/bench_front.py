@@ -38,7 +38,6 @@ from handsearch.errors import HandsearchError
 
 __all__ = ["add_parser", "bench_front", "dominated_share", "hypervolume", "main", "run"]
 
-JUDGED = ("verified", "full")
 
 
 def hypervolume(v: np.ndarray, ref: np.ndarray) -> float:
@@ -63,12 +62,14 @@ def dominated_share(front: np.ndarray, other: np.ndarray) -> float:
 
 
 def _points(table: pd.DataFrame, objectives, judged_only: bool) -> np.ndarray:
+    """Objective values of the feasible (judged) rows, in minimisation form."""
+    from handsearch.design.score import JUDGED
+
     df = table[table["feasible"].astype(str).str.lower().isin(["true", "1"])]
     if judged_only:
         df = df[df["stage"].isin(JUDGED)]
-    cols = [(1.0 if not k.descending else -1.0, k.column) for k in objectives]
-    return np.array([[s * float(x) for s, x in zip([c[0] for c in cols], r)] for r in df[[c[1] for c in cols]].to_numpy()]) \
-        if len(df) else np.zeros((0, len(cols)))
+    sign = np.array([-1.0 if k.descending else 1.0 for k in objectives])
+    return df[[k.column for k in objectives]].to_numpy(float).reshape(len(df), len(sign)) * sign
 
 
 def _front(v: np.ndarray) -> np.ndarray:

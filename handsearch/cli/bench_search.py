@@ -78,7 +78,9 @@ def tied_top(df: pd.DataFrame, cols: list[str], top: int) -> tuple[list[str], li
     (['a', 'b', 'c', 'd'], ['a', 'b'])
     """
     vals = df[cols].to_numpy()
-    judged = df["stage"].isin(["verified", "full"]).to_numpy() if "stage" in df else np.ones(len(df), bool)
+    from handsearch.design.score import JUDGED
+
+    judged = df["stage"].isin(JUDGED).to_numpy() if "stage" in df else np.ones(len(df), bool)
 
     def upto(n: int) -> list[str]:
         n = min(n, len(df))

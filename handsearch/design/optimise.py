@@ -229,7 +229,7 @@ def _screen_task(task) -> list[tuple[str, dict]]:
     L = np.arange(m * len(items), dtype=np.int64).reshape(len(items), m)
     res = screen(cat, L, row_seeds=[[seed, zlib.crc32(key.encode())] for key, _, _ in items])
     df = score.screen_table(cat, L, res)
-    mask = df[[f"p_{p.name}" for p in _SPACE.primitives]].to_numpy(bool)
+    mask = df[score.primitive_columns(_SPACE)].to_numpy(bool)
     worth = np.ones(len(df), bool) if line is None else \
         np.array([objective_values(_SPACE, r)[0] >= line for r in df.to_dict("records")])
     tested = np.flatnonzero(mask.any(1) & worth)

@@ -308,7 +308,7 @@ class _Refiner:
         """The batched finite test on the first ``n`` untested screen rows in rank order."""
         t = time.perf_counter()
         cand = ranked[(ranked["stage"] == "screen") & (ranked["primitives_met"] > 0)].head(n)
-        cols = [f"p_{p.name}" for p in self.space.primitives]
+        cols = score.primitive_columns(self.space)
         for m, grp in cand.groupby("n_fingers", sort=True):
             pos = np.array([self.pos[k] for k in grp["key"]])
             L = np.array([[int(c) for c in str(x).split()] for x in grp["choices"]], dtype=np.int64)

@@ -31,10 +31,13 @@ from handsearch.engine import numeric
 
 __all__ = [
     "COLUMNS",
+    "JUDGED",
     "STAGES",
+    "UNJUDGED",
     "apply_refuted",
     "feasibility",
     "full_scores",
+    "primitive_columns",
     "rank",
     "round_sig",
     "screen_table",
@@ -54,6 +57,7 @@ DEX_DIGITS = 6
 #: a row's ``stage``, least to most checked (``results/README.md``)
 STAGES = ("screen", "finite-screen", "verified", "full")
 UNJUDGED = STAGES[:2]  #: stages whose figures are the screen's (the judge has not seen the row)
+JUDGED = STAGES[2:]  #: stages whose figures are the judge's
 
 
 def round_sig(x: np.ndarray, digits: int = DEX_DIGITS) -> np.ndarray:
@@ -112,6 +116,11 @@ def screen_table(cat: Catalog, L: np.ndarray, res: ScreenResult) -> pd.DataFrame
     return df
 
 
+def primitive_columns(space: Space) -> list[str]:
+    """The table's per-primitive columns ``p_<name>``, in the space's order."""
+    return [f"p_{p.name}" for p in space.primitives]
+
+
 def apply_refuted(df: pd.DataFrame, rows: np.ndarray, refuted: np.ndarray, space: Space) -> None:
     """Clear the primitives the batched finite test refuted, in place (``stage = 'finite-screen'``).
 
@@ -133,7 +142,7 @@ def apply_refuted(df: pd.DataFrame, rows: np.ndarray, refuted: np.ndarray, space
     names = [p.name for p in space.primitives]
     if not len(rows):
         return
-    cols = [f"p_{n}" for n in names]
+    cols = primitive_columns(space)
     pm = df[cols].to_numpy(bool)[rows] & ~np.asarray(refuted, bool)
     req = space.constraints.required_primitives
     text = [";".join(n for n, on in zip(names, r) if on) for r in pm]
