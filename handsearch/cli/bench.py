@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from handsearch.core import kernels
 from handsearch.design import generate
 from handsearch.design.screen import choice_arrays, screen
 from handsearch.design.space import load_space
@@ -66,16 +67,15 @@ BASELINES = {
 
 
 def _layouts(cat, n: int, seed: int, fingers: int | None = None) -> np.ndarray:
-    """``n`` layouts: the first unique ones (exhaustive spaces) or a seeded sample."""
-    if cat.space.sample is None:
-        rows = []
-        for row in generate.iter_layouts(cat):
-            rows.append(row)
-            if len(rows) >= n:
-                break
-        return np.array(rows)
+    """A seeded uniform sample of ``n`` candidates as distinct layouts (orbit representatives).
+
+    Uniform over the whole space, exhaustive or sampled: the first layouts of an
+    exhaustive space are its simplest (fewest joints) and screen faster than the space as a
+    whole (two_finger: 5,300 against 3,900 layouts/s), so they would overstate the rate.
+    """
     groups = generate.sample_layouts(cat, n, seed)
-    return groups[fingers] if fingers in groups else max(groups.values(), key=len)
+    L = groups[fingers] if fingers in groups else max(groups.values(), key=len)
+    return np.unique(L, axis=0)
 
 
 def screen_rate(space: str, layouts: int = 4096, repeat: int = 3, seed: int = 0) -> dict:
@@ -228,7 +228,7 @@ def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
     """Every figure of the table (see the module docstring) as one dict."""
     n2, n3, npin = (1024, 256, 30) if quick else (4096, 2048, 200)
     agree = (20 if quick else 2000) if agree is None else agree
-    out: dict = {"machine": _machine(), "quick": quick}
+    out: dict = {"machine": _machine(), "quick": quick, "kernels": kernels.status()}
     r2 = screen_rate(TWO, n2, 1 if quick else 3, seed)
     r3 = screen_rate(THREE, n3, 1 if quick else 2, seed)
     out["two_finger_layouts_per_s_per_core"] = r2["rate"]
@@ -268,7 +268,7 @@ def _table(r: dict) -> list[str]:
         ("speed-up of --jobs 2 over --jobs 1", "speedup_jobs2_over_jobs1", "ge"),
         ("screen vs per-layout Pinocchio, same figures (ratio)", "ratio_vs_pinocchio", "ge"),
     ]
-    out = [f"machine: {r['machine']}",
+    out = [f"machine: {r['machine']}", f"screen kernels: {r['kernels']}",
            f"{'figure':60s} {'measured':>10s} {'baseline':>9s} {'ratio':>8s} {'target':>8s}  met"]
     for label, key, sense in rows:
         now, target = BASELINES[key]
@@ -332,10 +332,12 @@ def run(args) -> int:
         load_space(args.space)  # bad input: one line and exit 2, before any work
         r = screen_rate(args.space, args.layouts, args.repeat, args.seed)
         r["peak_rss_mb"] = _peak_rss_mb()
+        r["kernels"] = kernels.status()
         if args.json:
             print(json.dumps(r, indent=2))
         else:
-            print(f"{r['space']}: {r['layouts']} layouts per batch, one core (BLAS single-threaded)")
+            print(f"{r['space']}: {r['layouts']} layouts per batch (a seeded uniform sample), one core "
+                  f"(BLAS single-threaded), screen kernels: {r['kernels']}")
             print(f"  screen with generic-configuration walk  {r['rate']:10.0f} layouts/s")
             print(f"  peak RSS                                {r['peak_rss_mb']:10.0f} MB")
         return 0

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from handsearch.core import kernels
 from handsearch.core.tolerances import RANK_TOL, ZERO_ROTATION
 
 __all__ = [
@@ -87,6 +88,17 @@ def batch_rank(M: np.ndarray) -> np.ndarray:
     """Numerical ranks of stacked matrices (the ``RANK_TOL`` rule)."""
     if M.shape[-1] == 0 or M.shape[-2] == 0:
         return np.zeros(M.shape[:-2], np.int64)
+    got = kernels.ranks(M, RANK_TOL)
+    if got is None:
+        return _svd_rank(M)
+    r, sure = got  # pivoted QR where its bounds prove the SVD's answer, the SVD elsewhere
+    if not sure.all():
+        flat = M.reshape((-1,) + M.shape[-2:])
+        r[~sure] = _svd_rank(flat[~sure])
+    return r.reshape(M.shape[:-2])
+
+
+def _svd_rank(M: np.ndarray) -> np.ndarray:
     s = np.linalg.svd(M, compute_uv=False)
     tol = RANK_TOL * np.maximum(1.0, s[..., :1])
     return (s > tol).sum(-1)

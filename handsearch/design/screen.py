@@ -57,8 +57,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from handsearch.core import linalg
-from handsearch.core.batched import adjoint_apply_batch, exp6_batch, inv_batch, log6_batch
+from handsearch.core import kernels, linalg
 from handsearch.core.tolerances import (
     GEOM_TOL,
     NEWTON_TOL,
@@ -170,26 +169,9 @@ def choice_arrays(cat: Catalog) -> ChoiceArrays:
 
 # ------------------------------------------------------------------------ batch maths
 
-
-
-
-
-
-
-
-
-
-
-
 def _limbs(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Spatial Jacobians ``(B, m, KC, 6)`` and end displacements ``(B, m, 4, 4)``."""
-    B, m, kc, _ = tw.shape
-    E = exp6_batch(tw * theta[..., None])
-    G = np.empty((B, m, kc, 4, 4))  # G[..., j]: the displacement before coordinate j
-    G[:, :, 0] = np.eye(4)
-    for j in range(kc - 1):
-        np.matmul(G[:, :, j], E[:, :, j], out=G[:, :, j + 1])
-    return adjoint_apply_batch(G, tw), G[:, :, kc - 1] @ E[:, :, kc - 1]
+    return kernels.limbs(tw, theta)
 
 
 def _closure(J: np.ndarray) -> np.ndarray:
@@ -202,9 +184,7 @@ def _closure(J: np.ndarray) -> np.ndarray:
 
 
 def _residual(gl: np.ndarray, g: np.ndarray) -> np.ndarray:
-    B, m = gl.shape[:2]
-    r = log6_batch(gl @ inv_batch(g)[:, None])
-    return r.reshape(B, 6 * m)
+    return kernels.residual(gl, g)
 
 
 def _project(tw, theta, g, iters=NEWTON_ITERS):
@@ -247,7 +227,7 @@ def _project(tw, theta, g, iters=NEWTON_ITERS):
         dx = -(At @ y)[..., 0]
         rows = rows[act]
         theta[rows] += dx[:, :n]
-        g[rows] = exp6_batch(dx[:, n:]) @ g[rows]
+        g[rows] = kernels.exp6_left(dx[:, n:], g[rows])
     return theta, g, res, Jl, fresh
 
 
@@ -321,7 +301,7 @@ def _irregular(tw, theta, g, J, valid, z, m, kc) -> np.ndarray:
     B = len(theta)
     # both senses in one projection (rows are projected independently)
     th1 = np.concatenate([theta + 1.0 * d[:, : m * kc], theta + -1.0 * d[:, : m * kc]])
-    g1 = np.concatenate([exp6_batch(1.0 * d[:, m * kc :]) @ g, exp6_batch(-1.0 * d[:, m * kc :]) @ g])
+    g1 = np.concatenate([kernels.exp6_left(1.0 * d[:, m * kc :], g), kernels.exp6_left(-1.0 * d[:, m * kc :], g)])
     th2, _, res, _, _ = _project(np.concatenate([tw, tw]), th1, g1)
     moved = np.linalg.norm(th2 - th1, axis=1)
     bad = (moved > REG_RATIO * REG_STEP) | ~(res < 1e3 * NEWTON_TOL)
@@ -706,7 +686,7 @@ def _walk(tw, valid, J0, draw, m: int, kc: int):
         for _shrink in range(SHRINK):  # as numeric.sample_configs: halve the step on failure
             idx = rows[pending]
             th1 = theta[idx] + d[pending, : m * kc]
-            g1 = exp6_batch(d[pending, m * kc :]) @ g[idx]
+            g1 = kernels.exp6_left(d[pending, m * kc :], g[idx])
             th1, g1, res, J1, fresh = _project(tw[idx], th1, g1)
             ok = res < 1e3 * NEWTON_TOL
             theta[idx[ok]] = th1[ok]

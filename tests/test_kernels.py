@@ -1,0 +1,123 @@
+"""The compiled kernels give the numpy path's floats bit for bit, and ranks by pivoted QR
+give the SVD rule's ranks."""
+
+import numpy as np
+import pytest
+
+from handsearch.core import kernels, linalg
+from handsearch.core.tolerances import RANK_TOL
+from handsearch.design import generate, screen
+from handsearch.design.space import load_space
+
+needs_kernels = pytest.mark.skipif(kernels.compiled() is None, reason=f"screen kernels: {kernels.status()}")
+
+
+@pytest.fixture
+def numpy_path(monkeypatch):
+    """Run the numpy path (as ``HANDSEARCH_KERNELS=numpy`` would)."""
+    monkeypatch.setattr(kernels, "_KERNELS", None)
+    monkeypatch.setattr(kernels, "_STATUS", "numpy: forced by the test")
+
+
+def test_status_says_which_path_runs():
+    s = kernels.status()
+    assert s == "compiled" or s.startswith("numpy: ")
+    assert (kernels.compiled() is not None) == (s == "compiled")
+
+
+def test_environment_forces_the_numpy_path(monkeypatch):
+    monkeypatch.setattr(kernels, "_KERNELS", None)
+    monkeypatch.setattr(kernels, "_STATUS", None)
+    monkeypatch.setenv("HANDSEARCH_KERNELS", "numpy")
+    assert kernels.compiled() is None
+    assert kernels.status() == "numpy: HANDSEARCH_KERNELS=numpy"
+    tw = np.zeros((1, 1, 1, 6))
+    tw[..., 2] = 1.0
+    _, g = kernels.limbs(tw, np.full((1, 1, 1), 0.2))
+    assert np.allclose(g[0, 0, :2, :2], [[np.cos(0.2), -np.sin(0.2)], [np.sin(0.2), np.cos(0.2)]])
+
+
+def _screens(space: str, n: int):
+    cat = generate.catalog(load_space(space))
+    groups = generate.sample_layouts(cat, n, 7)
+    return cat, [np.unique(L, axis=0) for L in groups.values()]
+
+
+SPACES = [("search_spaces/quickstart.yaml", 300), ("search_spaces/two_finger.yaml", 600),
+          ("search_spaces/three_finger.yaml", 200)]
+
+
+@needs_kernels
+@pytest.mark.parametrize("space,n", SPACES)
+def test_screen_is_bit_identical_with_and_without_kernels(space, n, monkeypatch):
+    """Every array of the screen -- figures, the generic configuration's floats, the budget
+    pick -- is the same with the compiled kernels as with the numpy path."""
+    cat, groups = _screens(space, n)
+    fast = [screen.screen(cat, L, seed=3) for L in groups]
+    monkeypatch.setattr(kernels, "_KERNELS", None)
+    monkeypatch.setattr(kernels, "_STATUS", "numpy: forced by the test")
+    for L, a in zip(groups, fast):
+        b = screen.screen(cat, L, seed=3)
+        for name in a.__dataclass_fields__:
+            x, y = getattr(a, name), getattr(b, name)
+            assert (x is None and y is None) or np.array_equal(x, y), name
+
+
+@needs_kernels
+def test_kernels_on_every_branch_of_exp_and_log():
+    """Angles from 1e-7 to beyond π/2 (both sides of the series switch at 1e-3), pure
+    translations, zero twists."""
+    rng = np.random.default_rng(11)
+    tw = rng.standard_normal((120, 2, 4, 6))
+    tw[:30, :, 2, :3] = 0.0
+    tw[30:40, :, 3] = 0.0
+    theta = rng.standard_normal((120, 2, 4)) * np.logspace(-7, 0.4, 120)[:, None, None]
+    J, gl = kernels.limbs(tw, theta)
+    J0, gl0 = kernels.limbs_numpy(tw, theta)
+    assert np.array_equal(J, J0) and np.array_equal(gl, gl0)
+    g = kernels.exp6_left_numpy(rng.standard_normal((120, 6)) * np.logspace(-7, 0, 120)[:, None],
+                                np.broadcast_to(np.eye(4), (120, 4, 4)))
+    assert np.array_equal(kernels.residual(gl, g), kernels.residual_numpy(gl, g))
+    xi = rng.standard_normal((120, 6)) * np.logspace(-8, 0.3, 120)[:, None]
+    assert np.array_equal(kernels.exp6_left(xi, g), kernels.exp6_left_numpy(xi, g))
+
+
+def _hard_matrices(rng, B=400):
+    """Products of random factors of every rank, scaled over six decades, plus noise at,
+    around and far from the rank tolerance, and zero columns."""
+    r, c = int(rng.integers(1, 13)), int(rng.integers(1, 22))
+    k = int(rng.integers(0, min(r, c) + 1))
+    M = rng.standard_normal((B, r, k)) @ rng.standard_normal((B, k, c)) * 10.0 ** rng.uniform(-3, 3, (B, 1, 1))
+    M += rng.standard_normal(M.shape) * 10.0 ** rng.choice([-30, -16, -12, -9, -8, -7, -6.5, -6], (B, 1, 1))
+    M[:, :, rng.random(c) < 0.2] = 0.0
+    return M
+
+
+@needs_kernels
+def test_qr_ranks_equal_the_svd_rule():
+    rng = np.random.default_rng(5)
+    for _ in range(60):
+        M = _hard_matrices(rng)
+        assert np.array_equal(linalg.batch_rank(M), linalg._svd_rank(M))
+
+
+@needs_kernels
+def test_qr_ranks_leave_near_tolerance_decisions_to_the_svd():
+    """A singular value within a factor 2 of the tolerance is never decided by the bounds."""
+    rng = np.random.default_rng(6)
+    U, _ = np.linalg.qr(rng.standard_normal((300, 6, 6)))
+    V, _ = np.linalg.qr(rng.standard_normal((300, 6, 6)))
+    s = np.array([1.0, 0.5, 0.2, 0.1, 0.0, 0.0])[None].repeat(300, 0)
+    s[:, 4] = RANK_TOL * rng.uniform(0.6, 1.7, 300)
+    M = U @ (s[:, :, None] * V)
+    _, sure = kernels.ranks(M, RANK_TOL)
+    assert not sure.any()
+    assert np.array_equal(linalg.batch_rank(M), linalg._svd_rank(M))
+
+
+def test_batch_rank_without_kernels(numpy_path):
+    M = np.zeros((3, 4, 5))
+    M[1, 0, 0] = 1.0
+    M[2, :3, :3] = np.eye(3)
+    assert linalg.batch_rank(M).tolist() == [0, 1, 3]
+    assert kernels.ranks(M, RANK_TOL) is None
