@@ -11,6 +11,10 @@ Rows (one core, BLAS single-threaded, unless a row says otherwise):
   (``--quick``: ``--limit 2048``), ``enumerate three_finger`` wall time
   (2 cores; not in ``--quick``);
 * peak resident memory of the whole run (the bench and every enumeration it ran);
+* the share of each screen spent in LAPACK (numpy's SVD and symmetric eigensolver: the
+  Newton steps' pseudo-inverses, kernel directions, dexterity, budget factorizations), from
+  a profile of one more run: the tables depend on their rounding, so while they stay byte
+  for byte the same, ``layouts / LAPACK seconds`` bounds the rate;
 * agreement: on a seeded random sample of every space, the screen's DOF figures equal
   the numeric judge's wherever the screen converged and the judge reached a regular
   point; and the screen's figures equal Pinocchio's on the layouts it timed.  Any
@@ -24,7 +28,9 @@ Examples
 --------
 >>> r = screen_rate("search_spaces/quickstart.yaml", layouts=64, repeat=1)
 >>> sorted(r)
-['layouts', 'rate', 'space']
+['lapack_ceiling', 'lapack_s', 'lapack_share', 'layouts', 'rate', 'space']
+>>> 0 < r["lapack_share"] < 1
+True
 """
 
 from __future__ import annotations
@@ -88,7 +94,23 @@ def screen_rate(space: str, layouts: int = 4096, repeat: int = 3, seed: int = 0)
         t = time.perf_counter()
         screen(cat, L, seed=seed)
         best = min(best, time.perf_counter() - t)
-    return {"space": space, "layouts": len(L), "rate": len(L) / best}
+    lapack = _lapack_seconds(lambda: screen(cat, L, seed=seed))
+    return {"space": space, "layouts": len(L), "rate": len(L) / best, "lapack_s": lapack,
+            "lapack_share": lapack / best, "lapack_ceiling": len(L) / lapack if lapack else None}
+
+
+def _lapack_seconds(fn) -> float:
+    """Seconds ``fn()`` spends in numpy's SVD and symmetric eigensolver (LAPACK), from a
+    profile: the screen's Newton steps (``pinv`` of the Gram matrix), kernel directions,
+    dexterity and budget factorizations, whose rounding its tables depend on."""
+    import cProfile
+    import pstats
+
+    prof = cProfile.Profile()
+    prof.runcall(fn)
+    stats = pstats.Stats(prof).stats  # (file, line, name) -> (cc, nc, tottime, cumtime, callers)
+    return sum(v[2] for (f, _, name), v in stats.items()
+               if name in ("svd", "eigh") and f.replace("\\", "/").endswith("numpy/linalg/_linalg.py"))
 
 
 def _joint_values(cat, ca, row, theta, scale) -> dict:
@@ -233,6 +255,7 @@ def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
     r3 = screen_rate(THREE, n3, 1 if quick else 2, seed)
     out["two_finger_layouts_per_s_per_core"] = r2["rate"]
     out["three_finger_budget_layouts_per_s_per_core"] = r3["rate"]
+    out["screen_samples"] = [r2, r3]
     pin = pinocchio_rate(TWO, npin, seed)
     out["pinocchio_layouts_per_s"] = pin["rate"]
     out["ratio_vs_pinocchio"] = r2["rate"] / pin["rate"]
@@ -284,6 +307,10 @@ def _table(r: dict) -> list[str]:
         out.append(f"{label:60s} {v:10.1f} {now if now else '-':>9} {ratio:>8s} {target if target else '-':>8}  {met}")
     if r.get("enumerate_limit"):
         out.append(f"  (enumerate rows: --limit {r['enumerate_limit']} with --quick; no baseline applies)")
+    for x in r.get("screen_samples", []):
+        out.append(f"{x['space']}: {x['layouts']} layouts (seeded uniform sample); LAPACK's SVD and eigh take "
+                   f"{100 * x['lapack_share']:.0f} % of the screen, {1e6 * x['lapack_s'] / x['layouts']:.0f} us "
+                   f"per layout (alone they would allow {x['lapack_ceiling']:.0f} layouts/s)")
     pin = r["pinocchio"]
     out.append(f"Pinocchio: {pin['rate']:.1f} layouts/s on {pin['layouts']} layouts of {pin['space']}; "
                f"figures equal on {pin['agree']}/{pin['checked']} converged layouts")
@@ -297,7 +324,8 @@ def _table(r: dict) -> list[str]:
 def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("space", nargs="?", default=None,
                    help="only the screen rate of this design-space file (default: the whole table)")
-    p.add_argument("--layouts", type=int, default=4096, help="layouts per batch with SPACE (default 4096)")
+    p.add_argument("--layouts", type=int, default=4096,
+                   help="candidates sampled with SPACE, screened as one batch of distinct layouts (default 4096)")
     p.add_argument("--repeat", type=int, default=3, help="repetitions with SPACE, best kept (default 3)")
     p.add_argument("--quick", action="store_true", help="small samples, limited enumerations (under a minute)")
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
@@ -339,6 +367,8 @@ def run(args) -> int:
             print(f"{r['space']}: {r['layouts']} layouts per batch (a seeded uniform sample), one core "
                   f"(BLAS single-threaded), screen kernels: {r['kernels']}")
             print(f"  screen with generic-configuration walk  {r['rate']:10.0f} layouts/s")
+            print(f"  of which LAPACK (SVD, eigh)             {100 * r['lapack_share']:10.0f} %  "
+                  f"({1e6 * r['lapack_s'] / r['layouts']:.0f} us per layout)")
             print(f"  peak RSS                                {r['peak_rss_mb']:10.0f} MB")
         return 0
     r = bench(args.quick, args.seed, args.agree)
