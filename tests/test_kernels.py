@@ -121,3 +121,46 @@ def test_batch_rank_without_kernels(numpy_path):
     M[2, :3, :3] = np.eye(3)
     assert linalg.batch_rank(M).tolist() == [0, 1, 3]
     assert kernels.ranks(M, RANK_TOL) is None
+
+
+def _closure(J):
+    R, m, kc, _ = J.shape
+    A = np.zeros((R, 6 * m, m * kc + 6))
+    for i in range(m):
+        A[:, 6 * i : 6 * i + 6, i * kc : (i + 1) * kc] = np.swapaxes(J[:, i], -1, -2)
+        A[:, 6 * i : 6 * i + 6, m * kc :] = -np.eye(6)
+    return A
+
+
+@pytest.mark.parametrize("m,kc", [(1, 4), (2, 6), (3, 7)])
+def test_newton_step_is_the_pseudo_inverse_step_where_the_equations_are_consistent(m, kc):
+    """On a residual in the range of the closure matrix -- dependent equations included --
+    the step solves the equations with the least norm (what ``pinv`` gives), and the
+    compiled kernel gives the numpy path's floats."""
+    rng = np.random.default_rng(m)
+    J = rng.standard_normal((300, m, kc, 6))
+    J[:, :, -1] = 0.0  # padding
+    if m > 1:
+        J[::3, 1] = J[::3, 0]  # two limbs alike: dependent closure equations
+    A = _closure(J)
+    r = (A @ rng.standard_normal((300, m * kc + 6, 1)))[..., 0]
+    dx = kernels.newton_step(J, r)
+    At = np.swapaxes(A, 1, 2)
+    ref = -(At @ (np.linalg.pinv(A @ At, rcond=1e-12, hermitian=True) @ r[..., None]))[..., 0]
+    assert np.abs((A @ dx[..., None])[..., 0] + r).max() < 1e-10
+    assert np.abs(dx - ref).max() < 1e-9
+    assert np.array_equal(dx, kernels.newton_step_numpy(J, r))
+
+
+def test_kernel_projection_is_the_orthogonal_projection():
+    rng = np.random.default_rng(8)
+    M = rng.standard_normal((400, 12, 21))
+    M[::2, 3] = M[::2, 0] - M[::2, 1]  # dependent rows
+    M[1::4, :, -2:] = 0.0
+    z = rng.standard_normal((400, 21))
+    p = kernels.kernel_projection(M, z, RANK_TOL)
+    _, s, Vt = np.linalg.svd(M, full_matrices=True)
+    ker = np.arange(21)[None] >= (s > RANK_TOL * np.maximum(1.0, s[:, :1])).sum(1)[:, None]
+    ref = np.einsum("bjk,bj,bjl,bl->bk", Vt, ker.astype(float), Vt, z)
+    assert np.abs(p - ref).max() < 1e-12
+    assert np.array_equal(p, kernels.kernel_projection_numpy(M, z, RANK_TOL))

@@ -289,3 +289,141 @@ def qr_ranks(M, rank_tol, out, sure):
                 lower = 1.0 / np.sqrt(inv2)
                 ok = lower - slack > 2.0 * tol_hi
         sure[b] = ok
+
+
+@nb.njit(cache=True, nogil=True)
+def newton_step(J, r, rcond):
+    """``kernels.newton_step_numpy``, row by row (the same operations in the same order)."""
+    R, m, kc = J.shape[0], J.shape[1], J.shape[2]
+    n = m * kc
+    N = n + 6
+    M = 6 * m
+    out = np.empty((R, N))
+    A = np.empty((M, N))
+    G = np.empty((M, M))
+    piv = np.empty(M, np.int64)
+    y = np.empty(M)
+    for b in range(R):
+        A[:, :] = 0.0
+        for i in range(m):
+            for j in range(kc):
+                for q in range(6):
+                    A[6 * i + q, i * kc + j] = J[b, i, j, q]
+            for q in range(6):
+                A[6 * i + q, n + q] = -1.0
+        for i in range(M):
+            for j in range(M):
+                s = 0.0
+                for k in range(N):
+                    s += A[i, k] * A[j, k]
+                G[i, j] = s
+            piv[i] = i
+        dmax = 0.0
+        for i in range(M):
+            dmax = max(dmax, G[i, i])
+        tol = rcond * dmax
+        k = 0
+        while k < M:  # Cholesky with diagonal pivoting, in place
+            p = k
+            best = G[k, k]
+            for i in range(k + 1, M):
+                if G[i, i] > best:
+                    best = G[i, i]
+                    p = i
+            if best <= tol:
+                break
+            if p != k:
+                for c in range(M):
+                    t = G[k, c]
+                    G[k, c] = G[p, c]
+                    G[p, c] = t
+                for c in range(M):
+                    t = G[c, k]
+                    G[c, k] = G[c, p]
+                    G[c, p] = t
+                t = piv[k]
+                piv[k] = piv[p]
+                piv[p] = t
+            d = np.sqrt(G[k, k])
+            G[k, k] = d
+            for i in range(k + 1, M):
+                G[i, k] = G[i, k] / d
+            for j in range(k + 1, M):
+                for i in range(k + 1, M):
+                    G[i, j] = G[i, j] - G[i, k] * G[j, k]
+            k += 1
+        for i in range(k):  # L y = r_p, then Lᵀ y = y
+            s = r[b, piv[i]]
+            for q in range(i):
+                s = s - G[i, q] * y[q]
+            y[i] = s / G[i, i]
+        for i in range(k - 1, -1, -1):
+            s = y[i]
+            for q in range(i + 1, k):
+                s = s - G[q, i] * y[q]
+            y[i] = s / G[i, i]
+        for c in range(N):
+            s = 0.0
+            for i in range(k):
+                s += A[piv[i], c] * y[i]
+            out[b, c] = -s
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def kernel_projection(M, z, rank_tol):
+    """``kernels.kernel_projection_numpy``, row by row (the same operations in the same order)."""
+    R, q, n = M.shape
+    out = np.empty((R, n))
+    W = np.empty((q, n))
+    Q = np.empty((q, n))
+    nrm = np.empty(q)
+    used = np.empty(q, np.bool_)
+    for b in range(R):
+        for i in range(q):
+            for j in range(n):
+                W[i, j] = M[b, i, j]
+            used[i] = False
+        big = 0.0
+        for i in range(q):
+            s = 0.0
+            for j in range(n):
+                s += W[i, j] * W[i, j]
+            nrm[i] = s
+            big = max(big, s)
+        tol = rank_tol * max(1.0, np.sqrt(big))
+        k = 0
+        while k < q:
+            p = -1
+            best = 0.0
+            for i in range(q):
+                if not used[i] and (p < 0 or nrm[i] > best):
+                    best = nrm[i]
+                    p = i
+            if p < 0 or not (np.sqrt(best) > tol):
+                break
+            used[p] = True
+            d = np.sqrt(best)
+            for j in range(n):
+                Q[k, j] = W[p, j] / d
+            for i in range(q):
+                if not used[i]:
+                    s = 0.0
+                    for j in range(n):
+                        s += Q[k, j] * W[i, j]
+                    t = 0.0
+                    for j in range(n):
+                        W[i, j] = W[i, j] - s * Q[k, j]
+                        t += W[i, j] * W[i, j]
+                    nrm[i] = t
+            k += 1
+        for j in range(n):
+            out[b, j] = z[b, j]
+        for _ in range(2):
+            for c in range(k):
+                s = 0.0
+                for j in range(n):
+                    s += Q[c, j] * out[b, j]
+                for j in range(n):
+                    out[b, j] = out[b, j] - s * Q[c, j]
+    return out

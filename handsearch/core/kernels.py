@@ -37,7 +37,21 @@ import numpy as np
 
 from handsearch.core.batched import adjoint_apply_batch, exp6_batch, inv_batch, log6_batch
 
-__all__ = ["compiled", "exp6_left", "limbs", "limbs_numpy", "ranks", "residual", "residual_numpy", "status"]
+__all__ = [
+    "STEP_RCOND",
+    "compiled",
+    "exp6_left",
+    "kernel_projection",
+    "kernel_projection_numpy",
+    "limbs",
+    "limbs_numpy",
+    "newton_step",
+    "newton_step_numpy",
+    "ranks",
+    "residual",
+    "residual_numpy",
+    "status",
+]
 
 log = logging.getLogger(__name__)
 
@@ -67,6 +81,137 @@ def exp6_left_numpy(xi: np.ndarray, g: np.ndarray) -> np.ndarray:
     return exp6_batch(xi) @ g
 
 
+#: pivots whose Schur complement falls to this share of the Gram matrix's largest diagonal
+#: entry end the factorization (dependent closure equations)
+STEP_RCOND = 1e-12
+
+
+def newton_step_numpy(J: np.ndarray, r: np.ndarray, rcond: float = STEP_RCOND) -> np.ndarray:
+    """Newton steps ``dx`` ``(R, n + 6)`` of the closure equations from limb Jacobians ``J``
+    ``(R, m, KC, 6)`` and residuals ``r`` ``(R, 6m)``.
+
+    With ``A = [blockdiag(Jᵢᵀ) | −I …]`` and ``G = A Aᵀ``, a Cholesky factorization of ``G``
+    with diagonal pivoting stops where the largest remaining pivot is at most ``rcond`` times
+    ``G``'s largest diagonal entry; on the ``k`` pivot equations ``p`` (a maximal independent
+    set: the others depend on them, as every overconstrained hand has) ``dx = −A_pᵀ y`` with
+    ``A_p A_pᵀ y = r_p``: the minimal-norm step that zeroes them.  Unlike a damped solve it
+    does not amplify the residual's part outside the range of ``A``.
+
+    Every sum runs in index order, one operation at a time (no BLAS), so the compiled kernel
+    gives these floats bit for bit on any machine.
+    """
+    R, m, kc, _ = J.shape
+    n = m * kc
+    N, M = n + 6, 6 * m
+    A = np.zeros((R, M, N))
+    for i in range(m):
+        A[:, 6 * i : 6 * i + 6, i * kc : (i + 1) * kc] = np.swapaxes(J[:, i], -1, -2)
+        A[:, 6 * i : 6 * i + 6, n:] = -np.eye(6)
+    G = np.zeros((R, M, M))
+    for k in range(N):
+        G += A[:, :, k, None] * A[:, None, :, k]
+    dmax = np.zeros(R)
+    for i in range(M):
+        dmax = np.where(G[:, i, i] > dmax, G[:, i, i], dmax)
+    tol = rcond * dmax
+    rows = np.arange(R)
+    piv = np.broadcast_to(np.arange(M), (R, M)).copy()
+    rank = np.full(R, M)
+    live = np.ones(R, bool)
+    for k in range(M):
+        diag = np.diagonal(G, axis1=1, axis2=2)[:, k:]
+        p = k + np.argmax(diag, axis=1)
+        best = diag[rows, p - k]
+        stop = live & ~(best > tol)
+        rank[stop] = k
+        live &= ~stop
+        b = rows[live]
+        if not len(b):
+            break
+        pb = p[b]
+        G[b, k], G[b, pb] = G[b, pb], G[b, k].copy()
+        G[b, :, k], G[b, :, pb] = G[b, :, pb], G[b, :, k].copy()
+        piv[b, k], piv[b, pb] = piv[b, pb], piv[b, k].copy()
+        d = np.sqrt(G[b, k, k])
+        G[b, k, k] = d
+        G[b, k + 1 :, k] = G[b, k + 1 :, k] / d[:, None]
+        col = G[b, k + 1 :, k]
+        G[b, k + 1 :, k + 1 :] = G[b, k + 1 :, k + 1 :] - col[:, :, None] * col[:, None, :]
+    y = np.zeros((R, M))
+    diag = np.diagonal(G, axis1=1, axis2=2)
+    safe = np.where(np.arange(M)[None] < rank[:, None], diag, 1.0)
+    for i in range(M):  # L y = r_p
+        on = i < rank
+        s = r[rows, piv[:, i]]
+        for q in range(i):
+            s = s - G[:, i, q] * y[:, q]
+        y[:, i] = np.where(on, s / safe[:, i], 0.0)
+    for i in range(M - 1, -1, -1):  # Lᵀ y = y
+        on = i < rank
+        s = y[:, i]
+        for q in range(i + 1, M):
+            s = np.where(q < rank, s - G[:, q, i] * y[:, q], s)
+        y[:, i] = np.where(on, s / safe[:, i], 0.0)
+    s = np.zeros((R, N))
+    for i in range(M):
+        s = np.where((i < rank)[:, None], s + A[rows, piv[:, i]] * y[:, i, None], s)
+    return -s
+
+
+def kernel_projection_numpy(M: np.ndarray, z: np.ndarray, rank_tol: float) -> np.ndarray:
+    """Orthogonal projections of vectors ``z`` ``(R, n)`` onto the kernels of ``M`` ``(R, q, n)``.
+
+    The row space of ``M`` by modified Gram--Schmidt with pivoting (the row with the largest
+    remaining norm first), up to the first remaining norm at most ``rank_tol · max(1, the
+    largest row norm)``; then ``z`` minus its components along that basis, twice.  The
+    projection depends on the kernel only, not on the basis a factorization picks inside
+    it, so rounding moves it by rounding.  Sums in index order, one operation at a time.
+    """
+    R, q, n = M.shape
+    W = M.astype(float, copy=True)
+    nrm = np.zeros((R, q))
+    for j in range(n):
+        nrm = nrm + W[:, :, j] * W[:, :, j]
+    big = np.zeros(R)
+    for i in range(q):
+        big = np.where(nrm[:, i] > big, nrm[:, i], big)
+    tol = rank_tol * np.maximum(1.0, np.sqrt(big))
+    used = np.zeros((R, q), bool)
+    Q = np.zeros((R, q, n))
+    rank = np.full(R, q)
+    live = np.ones(R, bool)
+    rows = np.arange(R)
+    for k in range(q):
+        masked = np.where(used, -np.inf, nrm)
+        p = np.argmax(masked, axis=1)
+        best = nrm[rows, p]
+        stop = live & (used.all(1) | ~(np.sqrt(best) > tol))
+        rank[stop] = k
+        live &= ~stop
+        if not live.any():
+            break
+        used[rows[live], p[live]] = True
+        Q[:, k] = np.where(live[:, None], W[rows, p] / np.sqrt(np.where(live, best, 1.0))[:, None], 0.0)
+        upd = live[:, None] & ~used
+        sdot = np.zeros((R, q))
+        for j in range(n):
+            sdot = sdot + Q[:, k, None, j] * W[:, :, j]
+        W = np.where(upd[..., None], W - sdot[..., None] * Q[:, k, None, :], W)
+        t = np.zeros((R, q))
+        for j in range(n):
+            t = t + W[:, :, j] * W[:, :, j]
+        nrm = np.where(upd, t, nrm)
+    out = z.astype(float, copy=True)
+    for _ in range(2):
+        for c in range(q):
+            on = c < rank
+            sdot = np.zeros(R)
+            for j in range(n):
+                sdot = sdot + Q[:, c, j] * out[:, j]
+            out = np.where(on[:, None], out - sdot[:, None] * Q[:, c], out)
+    return out
+
+
 # ----------------------------------------------------------------------------- compiled path
 _KERNELS = None  # (limbs, residual, exp6_left) once built
 _STATUS: str | None = None
@@ -76,7 +221,7 @@ def _build():
     """The numba kernels ``(limbs, (rel, log6), exp6_left)`` (compiled on first import)."""
     from handsearch.core import _compiled as c
 
-    return c.limbs, (c.rel, c.log6), c.exp6_left, c.qr_ranks
+    return c.limbs, (c.rel, c.log6), c.exp6_left, c.qr_ranks, c.newton_step, c.kernel_projection
 
 
 def _exp_terms(xi: np.ndarray):
@@ -106,7 +251,7 @@ def _exp6_left_compiled(k, xi, g):
 
 def _probe(kernels) -> bool:
     """Both paths on a seeded random batch (angles from 1e-5 to 2 rad, every branch)."""
-    k_limbs, k_residual, k_exp6_left, _ = kernels
+    k_limbs, k_residual, k_exp6_left, _, k_step, k_proj = kernels
     rng = np.random.default_rng(20261215)
     tw = rng.standard_normal((64, 3, 5, 6))
     tw[:, :, 1, :3] = 0.0  # a prismatic column
@@ -115,7 +260,13 @@ def _probe(kernels) -> bool:
     J0, gl0 = limbs_numpy(tw, theta)
     g = exp6_batch(rng.standard_normal((64, 6)) * np.logspace(-5, 0, 64)[:, None])
     xi = rng.standard_normal((64, 6)) * np.logspace(-6, 0.2, 64)[:, None]
+    Js = J0[:, :2].copy()
+    Js[::5, 1] = Js[::5, 0]  # dependent closure equations
+    rs = rng.standard_normal((64, 12)) * np.logspace(-9, 0, 64)[:, None]
     return bool(np.array_equal(J, J0) and np.array_equal(gl, gl0)
+                and np.array_equal(k_step(Js, rs, STEP_RCOND), newton_step_numpy(Js, rs))
+                and np.array_equal(k_proj(Js[:, 0].copy(), rs[:, :6].copy(), 1e-7),
+                                   kernel_projection_numpy(Js[:, 0], rs[:, :6], 1e-7))
                 and np.array_equal(_residual_compiled(k_residual, gl, g), residual_numpy(gl, g))
                 and np.array_equal(_exp6_left_compiled(k_exp6_left, xi, g), exp6_left_numpy(xi, g)))
 
@@ -193,3 +344,19 @@ def ranks(M: np.ndarray, rank_tol: float) -> tuple[np.ndarray, np.ndarray] | Non
     sure = np.empty(len(M), np.bool_)
     k[3](M, rank_tol, out, sure)
     return out, sure
+
+
+def newton_step(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """:func:`newton_step_numpy`, compiled where available (the same floats)."""
+    k = compiled()
+    if k is None:
+        return newton_step_numpy(J, r)
+    return k[4](_c(J), _c(r), STEP_RCOND)
+
+
+def kernel_projection(M: np.ndarray, z: np.ndarray, rank_tol: float) -> np.ndarray:
+    """:func:`kernel_projection_numpy`, compiled where available (the same floats)."""
+    k = compiled()
+    if k is None:
+        return kernel_projection_numpy(M, z, rank_tol)
+    return k[5](_c(M), _c(z), rank_tol)

@@ -23,7 +23,7 @@ on a rank within ``GUARD`` of its tolerance are flagged ``ill_conditioned``.
 **Generic configurations** are reached in the batch as the numeric engine does one
 sample: a seeded random step of length ``step`` along the kernel of ``A`` (padding
 removed), projected back onto the closure manifold by batched Newton iterations
-(batched ``exp``/``log`` of twists, products of exponentials, ``pinv``), ``walk`` times.
+(batched ``exp``/``log`` of twists, products of exponentials, minimal-norm steps), ``walk`` times.
 Figures there are the screen's answer; the reference's are kept beside them and
 ``reference_singular`` says where they differ.  Rows whose Newton projection did not
 converge keep the reference figures and are flagged ``converged = False``.
@@ -192,8 +192,9 @@ def _project(tw, theta, g, iters=NEWTON_ITERS):
     limb Jacobians at the returned θ with the rows where they are that (``fresh``: rows
     that stopped iterating; a row still stepping after the last iteration is not).
 
-    Steps are minimal-norm solutions ``dx = −Aᵀ (A Aᵀ)⁺ r`` with a truncated
-    pseudo-inverse of the ``6m × 6m`` Gram matrix.  A row whose residual is below
+    Steps are minimal-norm solutions ``dx = −A_pᵀ (A_p A_pᵀ)⁻¹ r_p`` on the equations ``p``
+    a pivoted Cholesky factorization of the ``6m × 6m`` Gram matrix keeps
+    (:func:`handsearch.core.kernels.newton_step`).  A row whose residual is below
     ``NEWTON_TOL`` takes no step, so its residual cannot change: only the rows still
     iterating are recomputed (every operation is row by row, so the figures are the same
     as recomputing the whole batch).
@@ -217,14 +218,10 @@ def _project(tw, theta, g, iters=NEWTON_ITERS):
         fresh[rows[~act]] = True
         if not act.any():
             break
-        A = _closure(J[act])
-        At = np.swapaxes(A, -1, -2)
-        G = A @ At
-        # minimal-norm step with a truncated pseudo-inverse: a plain damped solve amplifies
-        # the residual's component outside the range of A (dependent closure equations, as
-        # every overconstrained hand has) and can drag Newton onto another branch
-        y = np.linalg.pinv(G, rcond=1e-12, hermitian=True) @ r[act][..., None]
-        dx = -(At @ y)[..., 0]
+        # minimal-norm step on a maximal independent set of the closure equations: a plain
+        # damped solve amplifies the residual's component outside the range of A (dependent
+        # equations, as every overconstrained hand has) and can drag Newton onto another branch
+        dx = kernels.newton_step(J[act], r[act])
         rows = rows[act]
         theta[rows] += dx[:, :n]
         g[rows] = kernels.exp6_left(dx[:, n:], g[rows])
@@ -309,22 +306,16 @@ def _irregular(tw, theta, g, J, valid, z, m, kc) -> np.ndarray:
 
 
 def _kernel_step(J, valid, z, m, kc):
-    """A random unit-free step along the closure manifold's tangent (θ and δ parts);
-    ``z`` ``(B, m·kc)`` are the row's standard normal draws."""
+    """A random unit-free step along the closure manifold's tangent (θ and δ parts): the
+    row's standard normal draws ``z`` ``(B, m·kc)`` projected on the kernel of the limbs'
+    coupling, scaled to length ``STEP``."""
     B = len(J)
     blocks = _cols(J)
     n = m * kc
-    if m == 1:
-        Vt = np.broadcast_to(np.eye(n), (B, n, n))
-        r = np.zeros(B, np.int64)
-    else:
-        M = _coupling(blocks)
-        _, s, Vt = np.linalg.svd(M, full_matrices=True)
-        tol = RANK_TOL * np.maximum(1.0, s[:, :1])
-        r = (s > tol).sum(-1)
-    ker = np.arange(n)[None, :] >= r[:, None]
-    c = z * ker
-    th = np.einsum("bj,bjk->bk", c, Vt) * valid.reshape(B, n)
+    # z projected on the kernel: the step depends on the kernel only, not on the basis a
+    # factorization would pick inside it (arbitrary within a repeated singular value)
+    th = z if m == 1 else kernels.kernel_projection(_coupling(blocks), z, RANK_TOL)
+    th = th * valid.reshape(B, n)
     delta = (blocks[0] @ th[:, :kc, None])[..., 0]
     d = np.concatenate([th, delta], 1)
     nrm = np.linalg.norm(d, axis=1)
