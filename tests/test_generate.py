@@ -1,6 +1,8 @@
 """Enumeration: counts checked by hand, streaming, canonical keys, symmetries."""
 
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -122,3 +124,60 @@ finger: {topologies: [RR, RRR], axes: [x, y, z], length: 40, contact: {radius: 1
     lazy = generate.chunks(big, 4096)
     assert sum(big.segment_sizes) > 10**12 and len(lazy) > 10**8
     assert lazy[len(lazy) // 2].size == 4096 and lazy[-1] == generate.Chunk(len(lazy) - 1, lazy[-1].parts)
+
+
+MIXED_GEOMETRY = """
+name: mixed_geometry
+fingers: 2
+palm: {bases: {pattern: circle, radius: 30, count: 4}}
+finger: {topologies: [RR, UR, HR, RRR, S], axes: [x, y, radial, tangential, parallel, [1, 1, 0]],
+         length: [40, 45.5], contact: {type: [point, soft], radius: 15, height: 60}, pitch: 7}
+object: {reference: [0, 0, 60]}
+primitives: [twist]
+"""
+
+
+def _reference_designs(sp, b):
+    """The designs at base ``b`` by brute force: every option combination resolved word by
+    word, the first of each :func:`generate._geometry_key` kept, sorted as the catalog."""
+    fo, base = sp.options_at(b), sp.bases[b]
+    r = generate._radial(base)
+    out = {}
+    for top in fo.topologies:
+        slots = [{"U": 2, "S": 0}.get(t, 1) for t in top]
+        for combo in itertools.product(*fo.slot_options(top)):
+            axes, prev, it = [], None, iter(combo)
+            for t, n in zip(top, slots):
+                ax = []
+                for _ in range(n):
+                    prev = generate._resolve(next(it), base, prev)
+                    ax.append(prev)
+                if None in ax or (t == "U" and generate._parallel(*ax)):
+                    break
+                axes.append(tuple(ax))
+            else:
+                for length in fo.lengths:
+                    for ct in fo.contact_types:
+                        pts, cp, n = generate._points(base, fo, len(top), length, ct, r, sp.reference)
+                        lab = f"{top}({','.join(w.label for w in combo)})/{length}/{ct.value}"
+                        d = generate.Design(b, lab, top, tuple(axes), pts, ct, cp, n, fo.pitch)
+                        out.setdefault(generate._geometry_key(d, np.eye(3)), d)
+    return sorted(out.values(), key=lambda d: (fo.topologies.index(d.topology), d.label))
+
+
+@pytest.mark.parametrize("text", [MIXED_GEOMETRY, TINY])
+def test_catalog_equals_brute_force_keys(text):
+    """The catalog's designs and symmetry maps (built on numbered vectors) are those of
+    comparing :func:`generate._geometry_key` tuples design by design: helical pitches,
+    U joints, soft contacts and mirrors (which flip a helix) included."""
+    sp = loads(text)
+    cat = generate._build_catalog(sp)
+    designs = [d for b in range(len(sp.bases)) for d in _reference_designs(sp, b)]
+    assert repr(cat.designs) == repr(tuple(designs))
+    assert len(cat.symmetries) > 2
+    bases = np.array([[float(c) for c in p] for p in sp.bases])
+    ident = {(d.base, generate._geometry_key(d, np.eye(3))): i for i, d in enumerate(designs)}
+    for g in cat.symmetries:
+        perm = generate._maps_set(g.matrix, bases)
+        want = [ident.get((int(perm[d.base]), generate._geometry_key(d, g.matrix)), -1) for d in designs]
+        assert g.choice_map.tolist() == want, g.name

@@ -212,53 +212,87 @@ def _resolve(word, base: Vec, prev: Vec | None):
     return prev  # parallel: None on a first joint
 
 
-def _designs_at(base_idx: int, base: Vec, fo: FingerOptions, O: Vec) -> list[Design]:
-    out: dict[tuple, Design] = {}
+def _designs_at(base_idx: int, base: Vec, fo: FingerOptions, O: Vec, vt: _Vectors) -> list[tuple[Design, tuple]]:
+    """The designs at one base, sorted, each with its geometry in ``vt`` (:meth:`_Vectors.rows`).
+
+    Each axis word is resolved once per base (``parallel`` copies the previous slot), and
+    two option combinations are one design when their vectors' rounded keys agree: the
+    test of comparing :func:`_geometry_key` tuples, on ids instead of tuples of floats.
+    """
+    out: dict[tuple, tuple[Design, tuple]] = {}
     r = _radial(base)
     memo: dict = {}
-    keys = _Keys(np.eye(3))
+    words: dict[int, tuple[int, str]] = {}  # id(word) -> (its direction's id, -1 if parallel; label)
+    held = []  # the words, alive while ``words`` holds their ids
+    parallel: dict[tuple[int, int], bool] = {}
     for top in fo.topologies:
         slots = [{"U": 2, "S": 0}.get(t, 1) for t in top]
-        for combo in itertools.product(*fo.slot_options(top)):
-            for length in fo.lengths:
-                for ct in fo.contact_types:
-                    d = _make_design(base_idx, base, fo, top, slots, combo, length, ct, r, O, memo)
-                    if d is None:
-                        continue
-                    key = keys(d)
-                    out.setdefault(key, d)
-    return sorted(out.values(), key=lambda d: _sort_key(d, fo))
+        opts = []
+        for choices in fo.slot_options(top):
+            for w in choices:
+                if id(w) not in words:
+                    held.append(w)
+                    words[id(w)] = (-1 if w.kind == "parallel" else vt.add_dir(_resolve(w, base, None)), w.label)
+            opts.append([words[id(w)] for w in choices])
+        for combo in itertools.product(*opts):
+            ids, prev = [], -1
+            for v, _ in combo:
+                v = prev if v < 0 else v
+                if v < 0:  # parallel on a first slot
+                    break
+                ids.append(v)
+                prev = v
+            else:
+                if _u_ok(top, slots, ids, vt, parallel):
+                    labels = ",".join(lab for _, lab in combo)
+                    _add_designs(out, base_idx, base, fo, top, slots, tuple(ids), labels, r, O, vt, memo)
+    return sorted(out.values(), key=lambda d: _sort_key(d[0], fo))
 
 
 def _sort_key(d: Design, fo: FingerOptions):
     return (fo.topologies.index(d.topology), d.label)
 
 
-def _make_design(base_idx, base, fo, top, slots, combo, length, ct, r, O, memo) -> Design | None:
-    k = len(top)
-    axes: list[tuple[Vec, ...]] = []
-    labels: list[str] = []
-    prev = None
-    it = iter(combo)
+def _u_ok(top: str, slots: list[int], ids: list[int], vt: _Vectors, memo: dict) -> bool:
+    """No U joint of the chain has parallel axes (``memo``: per pair of direction ids)."""
+    pos = 0
     for t, n in zip(top, slots):
-        ax = []
-        for _ in range(n):
-            w = next(it)
-            v = _resolve(w, base, prev)
-            if v is None:
-                return None
-            ax.append(v)
-            labels.append(w.label)
-            prev = v
-        if t == "U" and _parallel(ax[0], ax[1]):
-            return None
-        axes.append(tuple(ax))
-    got = memo.get((k, length, ct))
-    if got is None:
-        got = memo[(k, length, ct)] = _points(base, fo, k, length, ct, r, O)
-    points, cp, normal = got
-    lab = f"{top}({','.join(labels)})/{length}/{ct.value}"
-    return Design(base_idx, lab, top, tuple(axes), points, ct, cp, normal, fo.pitch)
+        if t == "U":
+            pair = (ids[pos], ids[pos + 1])
+            bad = memo.get(pair)
+            if bad is None:
+                bad = memo[pair] = _parallel(vt.dirs[pair[0]], vt.dirs[pair[1]])
+            if bad:
+                return False
+        pos += n
+    return True
+
+
+def _add_designs(out: dict, base_idx, base, fo, top, slots, ids, labels, r, O, vt: _Vectors, memo) -> None:
+    """Add the designs of one resolved axis combination (each length and contact) not in ``out``."""
+    k = len(top)
+    axes, pos = [], 0
+    for n in slots:
+        axes.append(tuple(vt.dirs[v] for v in ids[pos : pos + n]))
+        pos += n
+    axes_t = tuple(axes)
+    dk = tuple(vt.dir_ids[v] for v in ids)
+    for length in fo.lengths:
+        for ct in fo.contact_types:
+            got = memo.get((k, length, ct))
+            if got is None:
+                points, cp, normal = _points(base, fo, k, length, ct, r, O)
+                pids = tuple(vt.add_pt(p) for p in points)
+                cn = -1 if normal is None else vt.add_dir(normal)
+                got = memo[(k, length, ct)] = (points, cp, normal, pids, vt.add_pt(cp), cn,
+                                               tuple(vt.pt_ids[p] for p in pids))
+            points, cp, normal, pids, cpid, cnid, pk = got
+            # the pitch is the base's for every design here: topology and ids decide
+            key = (top, ct, dk, pk, vt.pt_ids[cpid], -1 if cnid < 0 else vt.dir_ids[cnid])
+            if key not in out:
+                d = Design(base_idx, f"{top}({labels})/{length}/{ct.value}", top, axes_t, points, ct, cp, normal,
+                           fo.pitch)
+                out[key] = (d, (ids, pids, cpid, cnid))
 
 
 def _points(base, fo, k, length, ct, r, O):
@@ -301,65 +335,129 @@ def _dir_key(v) -> tuple:
     return (_rd(v[0]), _rd(v[1]), _rd(v[2]))
 
 
+def _pt_key(v) -> tuple:
+    return tuple(_rd(c) for c in v)
+
+
+def _det(M) -> float:
+    return (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1])
+            - M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0])
+            + M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0]))
+
+
 def _geometry_key(d: Design, M) -> tuple:
-    """Rounded geometry of a design mapped by the orthogonal matrix ``M`` (sense-free axes)."""
-    return _Keys(M)(d)
+    """Rounded geometry of a design mapped by the orthogonal matrix ``M`` (sense-free axes).
+
+    Two designs are one when their keys under the identity agree, and a palm map sends
+    design ``a`` to ``b`` when ``a``'s key under it is ``b``'s under the identity; the
+    catalog build computes the same test on numbered vectors (:class:`_Vectors`).
+
+    Examples
+    --------
+    >>> from handsearch.design.space import loads
+    >>> cat = catalog(loads('''
+    ... name: tiny
+    ... fingers: 2
+    ... palm: {bases: {pattern: opposed, radius: 30}}
+    ... finger: {topologies: [RR], axes: [y, z], length: 40, contact: {radius: 15, height: 60}}
+    ... '''))
+    >>> _geometry_key(cat.designs[0], np.eye(3))[0][0]
+    ('R', ((0.0, 1.0, 0.0),), (30.0, 0.0, 0.0), 0.0)
+    """
+    M = M.tolist() if isinstance(M, np.ndarray) else M
+    det = _det(M)
+    joints = []
+    for t, ax, p in zip(d.topology, d.axes, d.points):
+        pitch = _rd(float(d.pitch) * det) if t == "H" else 0.0
+        joints.append((t, tuple(_dir_key(_mv(M, x)) for x in ax), _pt_key(_mv(M, p)), pitch))
+    cn = _dir_key(_mv(M, d.contact_normal)) if d.contact_normal is not None else None
+    return (tuple(joints), d.contact_type.value, _pt_key(_mv(M, d.contact_point)), cn)
 
 
-class _Keys:
-    """:func:`_geometry_key` under one map ``M``, remembering every vector it has seen.
+class _Vectors:
+    """The axis directions and points of a catalog build, numbered as they are resolved.
 
-    Designs share a handful of axes and points, so rounding (``Fraction`` → float →
-    ``round``) happens once per distinct vector: the same floats, a fraction of the work.
+    Designs share a handful of vectors (each axis word resolved once per base, points
+    once per chain length and contact), so a design's geometry is a row of vector ids, and
+    its rounded key under a palm map (:func:`_geometry_key`) a row of ids of rounded
+    tuples (:meth:`rows`): rounding happens once per vector and map, and comparing rows
+    is comparing keys.
     """
 
-    __slots__ = ("M", "det", "dirs", "pitch", "pts", "seen_dirs", "seen_pts")
+    __slots__ = ("dir_ids", "dirs", "ids", "pt_ids", "pts")
 
-    def __init__(self, M):
+    def __init__(self) -> None:
+        self.dirs: list = []
+        self.pts: list = []
+        self.ids: dict[tuple, int] = {}  #: rounded tuple -> its id (one numbering for every map)
+        self.dir_ids: list[int] = []  #: per direction, the id of its key under the identity
+        self.pt_ids: list[int] = []
+
+    def intern(self, key: tuple) -> int:
+        return self.ids.setdefault(key, len(self.ids))
+
+    def add_dir(self, v) -> int:
+        self.dirs.append(v)
+        self.dir_ids.append(self.intern(_dir_key(_mv(_EYE, v))))
+        return len(self.dirs) - 1
+
+    def add_pt(self, v) -> int:
+        self.pts.append(v)
+        self.pt_ids.append(self.intern(_pt_key(_mv(_EYE, v))))
+        return len(self.pts) - 1
+
+    def table(self, designs: list[Design], geo: list[tuple]) -> dict[str, np.ndarray]:
+        """The designs' geometry as arrays of vector ids (-1 pads), for :meth:`rows`."""
+        n = len(designs)
+        ns = max((len(g[0]) for g in geo), default=0)
+        nj = max((len(g[1]) for g in geo), default=0)
+        A = np.full((n, ns), -1, np.int64)
+        P = np.full((n, nj), -1, np.int64)
+        pitches: dict = {}
+        for i, (ids, pids, _, _) in enumerate(geo):
+            A[i, : len(ids)] = ids
+            P[i, : len(pids)] = pids
+        head = np.array([(d.base, self.intern(("top", d.topology)), self.intern(("contact", d.contact_type.value)),
+                          pitches.setdefault(d.pitch, len(pitches)) if "H" in d.topology else -1, g[2], g[3])
+                         for d, g in zip(designs, geo)], dtype=np.int64).reshape(n, 6)
+        return {"head": head, "axes": A, "points": P, "pitches": list(pitches)}
+
+    def rows(self, t: dict[str, np.ndarray], M, bases) -> np.ndarray:
+        """Per design of a :meth:`table`, its :func:`_geometry_key` under ``M`` as a row of
+        ids, its base replaced by ``bases[base]``.
+
+        Equal rows are equal keys at equal bases: the topology fixes which slot each id
+        fills, a pitch counts only on chains with an H joint (as its joints' pitch does in
+        the key), and -1 pads.
+        """
         M = M.tolist() if isinstance(M, np.ndarray) else M
-        self.M = M
-        self.det = (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1])
-                    - M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0])
-                    + M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0]))
-        self.dirs: dict = {}
-        self.pts: dict = {}
-        self.pitch: dict = {}
-        # id(vector) -> (vector, key): skips hashing Fractions; holding the vector keeps
-        # its id from being reused
-        self.seen_dirs: dict = {}
-        self.seen_pts: dict = {}
+        det = _det(M)
+        dk = np.array([self.intern(_dir_key(_mv(M, v))) for v in self.dirs] + [-1], dtype=np.int64)
+        pk = np.array([self.intern(_pt_key(_mv(M, v))) for v in self.pts] + [-1], dtype=np.int64)
+        hk = np.array([self.intern(("pitch", _rd(float(p) * det))) for p in t["pitches"]] + [-1], dtype=np.int64)
+        h = t["head"]
+        head = np.stack([np.asarray(bases, np.int64)[h[:, 0]], h[:, 1], h[:, 2], hk[h[:, 3]], pk[h[:, 4]],
+                         dk[h[:, 5]]], axis=1)  # -1 (no H joint, no normal) reads the padding entry
+        return np.hstack([head, dk[t["axes"]], pk[t["points"]]])
 
-    @staticmethod
-    def _get(v, table, seen, make):
-        hit = seen.get(id(v))
-        if hit is not None and hit[0] is v:
-            return hit[1]
-        k = table.get(v)
-        if k is None:
-            k = table[v] = make(v)
-        seen[id(v)] = (v, k)
-        return k
 
-    def dir(self, v):
-        return self._get(v, self.dirs, self.seen_dirs, lambda u: _dir_key(_mv(self.M, u)))
+def _match(ident: np.ndarray, img: np.ndarray) -> np.ndarray:
+    """Per row of ``img``, the index of the equal row of ``ident`` (its rows distinct), else -1."""
+    n = len(ident)
+    if n == 0:
+        return np.zeros(0, np.int64)
+    both = np.vstack([ident, img])
+    order = np.lexsort(both.T[::-1])  # rows sorted; equal rows adjacent
+    s = both[order]
+    group = np.cumsum(np.r_[True, (s[1:] != s[:-1]).any(axis=1)]) - 1
+    inv = np.empty(len(both), np.int64)
+    inv[order] = group
+    where = np.full(int(group[-1]) + 1, -1, np.int64)
+    where[inv[:n]] = np.arange(n)
+    return where[inv[n:]]
 
-    def pt(self, v):
-        return self._get(v, self.pts, self.seen_pts, lambda u: tuple(_rd(c) for c in _mv(self.M, u)))
 
-    def __call__(self, d: Design) -> tuple:
-        joints = []
-        for t, ax, p in zip(d.topology, d.axes, d.points):
-            a = tuple(self.dir(x) for x in ax)
-            if t == "H":
-                pitch = self.pitch.get(d.pitch)
-                if pitch is None:
-                    pitch = self.pitch[d.pitch] = _rd(float(d.pitch) * self.det)
-            else:
-                pitch = 0.0
-            joints.append((t, a, self.pt(p), pitch))
-        cn = self.dir(d.contact_normal) if d.contact_normal is not None else None
-        return (tuple(joints), d.contact_type.value, self.pt(d.contact_point), cn)
-
+_EYE = np.eye(3).tolist()
 
 # ------------------------------------------------------------------------- symmetries
 def _rot(phi: float) -> np.ndarray:
@@ -419,14 +517,12 @@ def _fixes_primitives(M: np.ndarray, space: Space, L: float) -> bool:
     return True
 
 
-def _symmetries(space: Space, designs: list[Design], base_start: np.ndarray) -> tuple[Symmetry, ...]:
+def _symmetries(space: Space, designs: list[Design], geo: list[tuple], vt: _Vectors) -> tuple[Symmetry, ...]:
     B = np.array([as_float(b) for b in space.bases])
     O = as_float(space.reference)
     L = max(1.0, float(np.abs(np.vstack([B, O[None]])).max()))
-    lookup: dict[tuple, int] = {}
-    ident = _Keys(np.eye(3))
-    for i, d in enumerate(designs):
-        lookup[(d.base, ident(d))] = i
+    table = vt.table(designs, geo)
+    ident = vt.rows(table, _EYE, np.arange(len(B)))
     out = []
     for name, M in _candidate_maps(B):
         perm = _maps_set(M, B)
@@ -434,9 +530,7 @@ def _symmetries(space: Space, designs: list[Design], base_start: np.ndarray) -> 
             continue
         if not _fixes_primitives(M, space, L):
             continue
-        keys = _Keys(M)
-        cmap = np.array([lookup.get((int(perm[d.base]), keys(d)), -1) for d in designs], dtype=np.int64)
-        out.append(Symmetry(name, M, cmap))
+        out.append(Symmetry(name, M, _match(ident, vt.rows(table, M, perm))))
     return tuple(out)
 
 
@@ -460,11 +554,13 @@ def catalog(space: Space) -> Catalog:
 
 
 def _build_catalog(space: Space) -> Catalog:
-    designs: list[Design] = []
+    found: list[tuple[Design, tuple]] = []
     starts = [0]
+    vt = _Vectors()
     for b, base in enumerate(space.bases):
-        designs += _designs_at(b, base, space.options_at(b), space.reference)
-        starts.append(len(designs))
+        found += _designs_at(b, base, space.options_at(b), space.reference, vt)
+        starts.append(len(found))
+    designs = [d for d, _ in found]
     base_start = np.array(starts, dtype=np.int64)
     segs, sizes = [], []
     nb = len(space.bases)
@@ -480,7 +576,7 @@ def _build_catalog(space: Space) -> Catalog:
             raw += math.prod(fo.raw_count() for fo in space.finger_options)
         else:
             raw += math.perm(nb, n) * space.finger_options[0].raw_count() ** n
-    syms = _symmetries(space, designs, base_start)
+    syms = _symmetries(space, designs, [g for _, g in found], vt)
     return Catalog(space, tuple(designs), base_start, syms, tuple(segs), tuple(sizes), raw)
 
 
