@@ -21,10 +21,10 @@ SPACE = "search_spaces/quickstart.yaml"
 
 
 def test_a_failing_or_hanging_layout_does_not_stop_the_run(tmp_path, monkeypatch):
-    real = score.full_scores
+    real = score.judge_scores
     bad: dict[str, str] = {}
 
-    def flaky(cat, row, seed=0, analyse=True):
+    def flaky(cat, row, seed=0):
         key = row["key"]
         if not bad:
             bad[key] = "raise"
@@ -34,9 +34,13 @@ def test_a_failing_or_hanging_layout_does_not_stop_the_run(tmp_path, monkeypatch
             raise RuntimeError("boom")
         if bad.get(key) == "hang":
             time.sleep(60)
-        return real(cat, row, seed=seed, analyse=False)  # the judge only: well inside the limit
+        return real(cat, row, seed=seed)
 
-    monkeypatch.setattr(score, "full_scores", flaky)
+    def judge_only(cat, row, seed=0, analyse=True, judged=None, fig=None):
+        return dict(judged)  # the full stage repeats the judge's result: well inside the limit
+
+    monkeypatch.setattr(score, "judge_scores", flaky)
+    monkeypatch.setattr(score, "full_scores", judge_only)
     t0 = time.perf_counter()
     run = pipeline.enumerate_space(SPACE, out=tmp_path, top=2, limit=6, progress=False, report=False,
                                    layout_timeout=2)

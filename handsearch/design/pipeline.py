@@ -134,20 +134,26 @@ def _screen_task(task) -> tuple[int, pd.DataFrame]:
     return index, df
 
 
-def _full_task(task) -> tuple[str, dict]:
-    """One layout's judge (or full analysis).  A layout whose analysis raises or runs past
-    the time limit does not stop the run: it comes back ``stage = 'failed'`` with the
-    reason in ``failure`` (kept in its checkpoint, listed in ``manifest.json``)."""
-    key, row, seed, analyse = task
+def _full_task(task) -> tuple[str, dict, object]:
+    """One layout's judge (:func:`score.judge_scores`) or full analysis
+    (:func:`score.full_scores`, from the judge's result and figures when ``judged`` is given).
+
+    Returns the key, the scores and the judge's figures (``None`` from the full analysis).
+    A layout whose analysis raises or runs past the time limit does not stop the run: it
+    comes back ``stage = 'failed'`` with the reason in ``failure`` (kept in its checkpoint,
+    listed in ``manifest.json``)."""
+    key, row, seed, analyse, judged, fig = task
     try:
         try:
-            return key, _limited(score.full_scores, _CAT, pd.Series(row), seed, analyse)
+            if analyse:
+                return key, _limited(score.full_scores, _CAT, pd.Series(row), seed, True, judged, fig), None
+            return (key, *_limited(score.judge_scores, _CAT, pd.Series(row), seed))
         except _Alarm:
             raise LayoutTimeout(f"ran past the per-layout time limit of {_TIMEOUT:g} s") from None
     except Exception as exc:  # noqa: BLE001 - any failure of one layout is recorded, not raised
         reason = " ".join(f"{type(exc).__name__}: {exc}".split())
         log.warning("layout %s failed: %s", key, reason)
-        return key, {"stage": "failed", "failure": reason, "motion_verdict": "failed"}
+        return key, {"stage": "failed", "failure": reason, "motion_verdict": "failed"}, None
 
 
 def _finite_task(task) -> np.ndarray:
@@ -255,7 +261,7 @@ class _Refiner:
     """Stage 3 of the module docstring: rank, clear in bulk, judge in rank order, analyse the top.
 
     Holds the run's screen table and updates it in place as rows are tested (the batched
-    finite test), judged (:func:`score.full_scores`, cached in ``checkpoint/judge/``) and
+    finite test), judged (:func:`score.judge_scores`, cached in ``checkpoint/judge/``) and
     analysed in full (``checkpoint/full/``).  Every decision depends only on the rows, the
     seed and the limits, never on ``jobs`` (a time limit makes a run depend on the clock).
     """
@@ -267,6 +273,7 @@ class _Refiner:
         self.pos = {k: i for i, k in enumerate(self.base["key"])}
         self.judge_limit, self.time_limit = judge_limit, time_limit
         self.judged: dict[str, dict] = {}
+        self.figures: dict[str, object] = {}  #: the judge's numeric figures of rows judged by this run
         self.final: dict[str, dict] = {}
         self.stopped: str | None = None
         self.finite_tested = self.finite_refuted = 0
@@ -333,10 +340,15 @@ class _Refiner:
                 bar.update(1)
             else:
                 fresh.append(k)
-        tasks = [(k, self.base.iloc[self.pos[k]].to_dict(), self.seed, stage == "full") for k in fresh]
-        for k, vals in _map(self.pool, _full_task, tasks):
+        full = stage == "full"
+        # the full analysis starts from the judge's result and figures (figures of this run only)
+        tasks = [(k, self.base.iloc[self.pos[k]].to_dict(), self.seed, full, self.judged.get(k) if full else None,
+                  self.figures.pop(k, None) if full else None) for k in fresh]
+        for k, vals, fig in _map(self.pool, _full_task, tasks):
             atomic_write(_full_path(self.ck, k, stage), json.dumps(vals, sort_keys=True, default=str))
             store[k] = json.loads(_full_path(self.ck, k, stage).read_text())
+            if fig is not None:
+                self.figures[k] = fig
             bar.update(1)
         loc = {c: self.base.columns.get_loc(c) for c in self.base.columns}
         for k in keys:  # in place: the table may have millions of rows

@@ -37,6 +37,7 @@ __all__ = [
     "apply_refuted",
     "feasibility",
     "full_scores",
+    "judge_scores",
     "primitive_columns",
     "rank",
     "round_sig",
@@ -197,26 +198,24 @@ def rank(df: pd.DataFrame, rank_by: tuple[RankKey, ...], constraints: Constraint
     return out[[c for c in COLUMNS if c in out.columns] + extra]
 
 
-def full_scores(cat: Catalog, row: pd.Series, seed: int = 0, analyse: bool = True) -> dict:
-    """The judge's scores of one ranked layout: numeric figures and finite primitive checks.
+def judge_scores(cat: Catalog, row: pd.Series, seed: int = 0) -> tuple[dict, numeric.NumericFigures]:
+    """The judge's scores of one ranked layout (``stage = 'verified'``) and the numeric
+    figures they rest on, which :func:`full_scores` can take again.
 
-    With ``analyse`` (the final top-K) also :func:`handsearch.analysis.analyze.analyze`: the
-    motion's composition, its verdict and the derivation (``stage = 'full'``); without it
-    (the refinement of the ranking) only the figures and primitives (``stage = 'verified'``),
-    which are the same numbers the full stage gives.  Returns the columns it replaces plus
-    ``primitive_results`` (and ``analysis``, the JSON of ``analyze``).
+    Numeric generic figures and finite primitive checks: the columns they replace plus
+    ``primitive_results``.
     """
-    choices = [int(c) for c in str(row["choices"]).split()]
-    actuated = tuple(str(row["actuated"]).split())
-    hand = generate.build_hand(cat, choices, actuated=actuated)
+    return _judge(_hand(cat, row), cat.space, seed)
+
+
+def _judge(hand, space: Space, seed: int) -> tuple[dict, numeric.NumericFigures]:
     fig = numeric.figures(hand, seed=seed)
-    space: Space = cat.space
     pres = [prim.meets(hand, p, fig=fig, seed=seed) for p in space.primitives]
     met = [r.name for r in pres if r.met]
     req = space.constraints.required_primitives
     g, ref = fig.generic, fig.reference
     out = {
-        "stage": "full" if analyse else "verified",
+        "stage": "verified",
         "verified": True,
         "object_dof": int(g.object_dof),
         "uncontrollable_dof": int(g.uncontrollable_dof),
@@ -233,20 +232,50 @@ def full_scores(cat: Catalog, row: pd.Series, seed: int = 0, analyse: bool = Tru
     }
     for r in pres:
         out[f"p_{r.name}"] = bool(r.met)
-    if analyse:
-        from handsearch.analysis.analyze import analyze
-
-        res = analyze(hand, seed=seed, figures=fig)
-        d = res.to_dict()
-        out.update(
-            motion=str(res.motion),
-            motion_verdict=str(res.motion_verdict),
-            uncontrollable_motion=str(res.uncontrollable_motion),
-            analysis=d,
-        )
     out["primitive_results"] = [
         {"name": r.name, "motion": r.motion, "met": r.met, "contained": r.contained,
          "uncontrollable_overlap": r.uncontrollable_overlap}
         for r in pres
     ]
+    return out, fig
+
+
+def _hand(cat: Catalog, row: pd.Series):
+    choices = [int(c) for c in str(row["choices"]).split()]
+    return generate.build_hand(cat, choices, actuated=tuple(str(row["actuated"]).split()))
+
+
+def full_scores(cat: Catalog, row: pd.Series, seed: int = 0, analyse: bool = True, judged: dict | None = None,
+                fig: numeric.NumericFigures | None = None) -> dict:
+    """The judge's scores of one ranked layout (:func:`judge_scores`), and with ``analyse``
+    (the final top-K) :func:`handsearch.analysis.analyze.analyze` too.
+
+    The analysis adds the motion's composition, its verdict and the derivation
+    (``stage = 'full'``); without it (the refinement of the ranking) only the figures and
+    primitives (``stage = 'verified'``), which are the same numbers the full stage gives.
+    Returns the columns it replaces plus ``primitive_results`` (and ``analysis``, the JSON
+    of ``analyze``).  ``judged`` (this row's :func:`judge_scores` result, as its JSON reads
+    back) and ``fig`` (the figures it rests on) give the full stage what the judge
+    computed: the analysis then starts from them instead of computing them again (the same
+    seed gives the same figures, so the same result).
+    """
+    hand = _hand(cat, row)
+    if judged is None:
+        out, fig = _judge(hand, cat.space, seed)
+    else:
+        out = dict(judged)
+    if not analyse:
+        return out
+    from handsearch.analysis.analyze import analyze
+
+    res = analyze(hand, seed=seed, figures=numeric.figures(hand, seed=seed) if fig is None else fig)
+    prims = out.pop("primitive_results")
+    out.update(
+        stage="full",
+        motion=str(res.motion),
+        motion_verdict=str(res.motion_verdict),
+        uncontrollable_motion=str(res.uncontrollable_motion),
+        analysis=res.to_dict(),
+        primitive_results=prims,
+    )
     return out
