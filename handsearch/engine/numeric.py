@@ -385,26 +385,37 @@ def sample_configs(
     A walk that ends at a singular point of 𝒞 (see :func:`regular`) walks on, up to
     ``max_extra`` further steps, until it reaches a regular point.
     """
+    return tuple(c for c, _ in _sample(model, samples, seed, step, walk_steps, max_extra))
+
+
+def _sample(model: Model, samples: int, seed: int, step: float, walk_steps: int,
+            max_extra: int) -> list[tuple[Config, bool | None]]:
+    """:func:`sample_configs`, each configuration with what the walk learnt of it: ``True``
+    when :func:`regular` said so, ``None`` when it was not asked (``regular`` is a function
+    of the model and the configuration alone, so :func:`figures` asks only then)."""
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(samples):
         cfg = walk(model, reference_config(model), rng, walk_steps, step)
+        known = None
         for _extra in range(max_extra):
             if regular(model, cfg):
+                known = True
                 break
             cfg = walk(model, cfg, rng, 1, step)
-        out.append(cfg)
-    return tuple(out)
+        out.append((cfg, known))
+    return out
 
 
 def figures(hand: HandSpec, samples: int = 5, seed: int = 0, locked=None) -> NumericFigures:
     """Generic figures of ``hand`` (the mode over sampled configurations) and the reference's."""
     model = build(hand)
-    configs = sample_configs(model, samples, seed)
+    walked = _sample(model, samples, seed, JUDGE_WALK.step, JUDGE_WALK.steps, JUDGE_WALK.extra)
+    configs = tuple(c for c, _ in walked)
     per = tuple(figures_at(model, c, locked) for c in configs)
     ref = figures_at(model, reference_config(model), locked)
     moved = tuple(bool(np.abs(c.theta).max(initial=0.0) > MOVED_TOL) for c in configs)
-    reg = tuple(regular(model, c) for c in configs)
+    reg = tuple(regular(model, c) if known is None else known for c, known in walked)
     # a sample whose walk could not leave the reference, or that sits on a singular locus
     # of 𝒞 (its kernel is larger than the manifold), says nothing generic
     pool = ([f for f, m, r in zip(per, moved, reg) if m and r]
