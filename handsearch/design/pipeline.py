@@ -27,7 +27,7 @@ Stages:
    :func:`handsearch.analysis.analyze.analyze` (composition, verdict, derivation;
    ``stage = 'full'``, cached in ``OUT/checkpoint/full/``): only rows that end in the top.
 4. **export** -- :mod:`handsearch.report`; the pool of ``--jobs`` workers draws the top's
-   pictures meanwhile.
+   pictures meanwhile (queued as soon as the top is final, behind its full analyses).
 
 Spaces with ``sample: N`` are sampled instead (N seeded random layouts, deduped by key).
 """
@@ -56,6 +56,7 @@ from handsearch.design.finite import finite_refuted
 from handsearch.design.screen import screen
 from handsearch.design.space import Space, load_space
 from handsearch.errors import LayoutTimeout
+from handsearch.model.spec import HandSpec
 from handsearch.report import drawings, html, tables
 
 __all__ = ["CHUNK", "RunSummary", "enumerate_space"]
@@ -244,12 +245,12 @@ def _pool(jobs: int, space: Space, cat: generate.Catalog, timeout: float | None 
     return ProcessPoolExecutor(max_workers=jobs, initializer=_init, initargs=(space, timeout))
 
 
-def _map(pool, fn, tasks):
+def _map(pool, fn, tasks) -> Iterator:
+    """``fn`` over ``tasks``, results in order: a pool gets every task now (its workers start
+    at once, the results wait for the caller); without one, each runs as it is read."""
     if pool is None:
-        for t in tasks:
-            yield fn(t)
-    else:
-        yield from pool.map(fn, tasks, chunksize=1)
+        return map(fn, tasks)
+    return pool.map(fn, tasks, chunksize=1)
 
 
 def _full_path(ck: Path, key: str, stage: str = "full") -> Path:
@@ -276,6 +277,7 @@ class _Refiner:
         self.figures: dict[str, object] = {}  #: the judge's numeric figures of rows judged by this run
         self.final: dict[str, dict] = {}
         self.stopped: str | None = None
+        self._on_top = None  #: :meth:`run`'s ``on_top``, until called
         self.finite_tested = self.finite_refuted = 0
         self.timings = {"finite_s": 0.0, "judge_s": 0.0, "full_s": 0.0}
         self.progress = progress
@@ -344,7 +346,10 @@ class _Refiner:
         # the full analysis starts from the judge's result and figures (figures of this run only)
         tasks = [(k, self.base.iloc[self.pos[k]].to_dict(), self.seed, full, self.judged.get(k) if full else None,
                   self.figures.pop(k, None) if full else None) for k in fresh]
-        for k, vals, fig in _map(self.pool, _full_task, tasks):
+        results = _map(self.pool, _full_task, tasks)
+        if full:
+            self._top_known()  # the pool queues the top's pictures behind its analyses
+        for k, vals, fig in results:
             atomic_write(_full_path(self.ck, k, stage), json.dumps(vals, sort_keys=True, default=str))
             store[k] = json.loads(_full_path(self.ck, k, stage).read_text())
             if fig is not None:
@@ -357,8 +362,19 @@ class _Refiner:
                     self.base.iat[self.pos[k], loc[c]] = v
         self.timings["full_s" if stage == "full" else "judge_s"] += time.perf_counter() - t
 
+    def _top_known(self) -> None:
+        if self._on_top is not None:
+            call, self._on_top = self._on_top, None
+            call()
+
     # -- the loop
-    def run(self) -> pd.DataFrame:
+    def run(self, on_top=None) -> pd.DataFrame:
+        """Refine, then analyse the top in full; returns the ranked table.
+
+        ``on_top(head)`` is called once with the top's rows when they are final (the full
+        analysis repeats the judge's figures, so it cannot reorder them): as soon as the
+        full analyses are handed to the pool, so that work queued by it runs behind them.
+        """
         from tqdm import tqdm
 
         top, ranked = self.top, self.rank()
@@ -389,7 +405,9 @@ class _Refiner:
                 self.judge(need, "judge", self.judged, bar)
             ranked = self.rank()
         bar.set_description(f"full analysis {self.space.name}")
-        keys = [k for k in ranked.head(top)["key"] if k in self.judged and self.judged[k].get("stage") != "failed"]
+        head = ranked.head(top)
+        self._on_top = None if on_top is None else (lambda: on_top(head))
+        keys = [k for k in head["key"] if k in self.judged and self.judged[k].get("stage") != "failed"]
         bar.reset(total=len(keys))
         # all at once (the pool balances them) unless the clock is checked between batches
         step = max(1, self.jobs) if self.time_limit is not None else max(1, len(keys))
@@ -398,6 +416,7 @@ class _Refiner:
                 self.stopped = self.stopped or f"--time-limit {self.time_limit:g}"
                 break
             self.judge(keys[i : i + step], "full", self.final, bar)
+        self._top_known()
         bar.close()
         before = list(ranked.head(top)["key"])
         ranked = self.rank_all()
@@ -472,31 +491,34 @@ def _screen_stage(space: Space, tasks, total: int, ck: Path, pool, progress: boo
     return df, screened_now, int(sum(sizes[t[1]] for t in todo)), t_screen
 
 
-def _write_top(ranked: pd.DataFrame, cat, space: Space, out: Path, top: int, seed: int, report: bool, ref,
-               pool=None) -> tuple[list, Iterator]:
-    """Stage 4: the hand files and drawings of the top, and the report's details of each row.
+def _top_hand(cat, space: Space, r) -> HandSpec:
+    """The hand of a ranked row, named by its rank."""
+    return generate.build_hand(cat, [int(c) for c in str(r["choices"]).split()],
+                               actuated=tuple(str(r["actuated"]).split()), name=f"{space.name}-rank-{int(r['rank']):04d}")
 
-    Returns the details and the drawings to wait for: a pool draws them meanwhile (without
-    one they are drawn while the iterator is consumed)."""
-    details, hands, draw = [], [], []
+
+def _draw_tasks(head: pd.DataFrame, cat, space: Space, out: Path) -> list[tuple]:
+    """The drawings of the top rows ``head``: ``(hand, path, title)`` each."""
+    return [(_top_hand(cat, space, r), out / f"figures/rank-{int(r['rank']):04d}.png", f"#{int(r['rank'])} {r['key']}")
+            for _, r in head.iterrows()]
+
+
+def _write_top(ranked: pd.DataFrame, cat, space: Space, out: Path, top: int, seed: int, ref) -> list:
+    """Stage 4: the hand files of the top, and the report's details of each row (the
+    drawings are :func:`_draw_tasks`)."""
+    details, hands = [], []
     for _, r in ranked.head(top).iterrows():
         rk = int(r["rank"])
-        hand = generate.build_hand(cat, [int(c) for c in str(r["choices"]).split()],
-                                   actuated=tuple(str(r["actuated"]).split()), name=f"{space.name}-rank-{rk:04d}")
         header = (f"rank {rk} of {space.name} ({space.source}), seed {seed}\nkey {r['key']}\n"
                   f"object DOF {r['object_dof']}, uncontrollable DOF {r['uncontrollable_dof']}, "
                   f"primitives met: {r['primitives'] or 'none'}\nanalyse again: handsearch analyze hands/rank-{rk:04d}.yaml")
-        hands.append((rk, hand, header))
-        fig = f"figures/rank-{rk:04d}.png"
-        if report:
-            draw.append((hand, out / fig, f"#{rk} {r['key']}"))
+        hands.append((rk, _top_hand(cat, space, r), header))
         d = dict(ref.final.get(r["key"]) or ref.judged.get(r["key"]) or {})
-        d.update(rank=rk, key=r["key"], figure=fig, hand=f"hands/rank-{rk:04d}.yaml", dexterity=r["dexterity"],
-                 stage=r["stage"], verified=bool(r["verified"]))
+        d.update(rank=rk, key=r["key"], figure=f"figures/rank-{rk:04d}.png", hand=f"hands/rank-{rk:04d}.yaml",
+                 dexterity=r["dexterity"], stage=r["stage"], verified=bool(r["verified"]))
         details.append(d)
-    drawn = _map(pool, _draw_task, draw)  # a pool starts drawing now
     tables.write_hands(hands, out)
-    return details, drawn
+    return details
 
 
 def enumerate_space(
@@ -541,7 +563,13 @@ def enumerate_space(
         df, screened_now, streamed_now, t_screen = _screen_stage(space, tasks, total, ck, pool, progress)
         t2 = time.perf_counter()
         ref = _Refiner(space, cat, df, ck, pool, jobs, seed, top, progress, judge_limit, time_limit)
-        ranked = ref.run()
+        drawing: list = []  # the top's drawings and their results: the pool draws them once the top is final
+
+        def draw(head: pd.DataFrame) -> None:
+            tasks = _draw_tasks(head, cat, space, out) if report else []
+            drawing[:] = [tasks, _map(pool, _draw_task, tasks)]
+
+        ranked = ref.run(draw)
         t_full = time.perf_counter() - t2
 
         # export (the pool draws the top's pictures)
@@ -564,13 +592,19 @@ def enumerate_space(
         if warning:  # the CLI prints it (RunSummary.warning); every output file carries it
             log.info("%s", warning)
         title = f"handsearch enumerate {space.name}"
-        details, drawn = _write_top(ranked, cat, space, out, top, seed, report, ref, pool)
+        details = _write_top(ranked, cat, space, out, top, seed, ref)
         tables.write_tables(ranked, out)
         tables.write_markdown(ranked, out, title, counts, warning=warning)
         if report:
             html.write_report(ranked, out, title, counts, details, warning=warning)
-        for _ in drawn:  # the drawings' errors surface here
+        drawn, results = drawing
+        for _ in results:  # the drawings' errors surface here
             pass
+        final = _draw_tasks(ranked.head(top), cat, space, out) if report else []
+        if [t[1:] for t in final] != [t[1:] for t in drawn]:  # not the top drawn (run() says it cannot be)
+            log.warning("the top changed after it was drawn: drawing it again")
+            for _ in _map(pool, _draw_task, final):
+                pass
     finally:
         if pool is not None:
             pool.shutdown()
