@@ -36,10 +36,14 @@ __all__ = [
 ]
 
 
+_I3 = np.eye(3)
+_I3.flags.writeable = False
+
+
 def hat3(w) -> np.ndarray:
     """Skew matrix ``[w]`` with ``[w] p = w × p``."""
-    w = np.asarray(w, dtype=float)
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    x, y, z = np.asarray(w, dtype=float)[:3].tolist()  # Python floats: a faster build, the same values
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 def _unit(u) -> np.ndarray:
@@ -73,19 +77,20 @@ def exp6(xi) -> np.ndarray:
     """Matrix exponential of a twist (any magnitude): the displacement ``e^[ξ]``."""
     xi = np.asarray(xi, dtype=float)
     w, v = xi[:3], xi[3:]
-    th = np.linalg.norm(w)
-    g = np.eye(4)
+    th = np.sqrt(w.dot(w))  # np.linalg.norm's own expression for a vector, without its checks
+    g = np.zeros((4, 4))
+    g[3, 3] = 1.0
     W = hat3(w)
     if th < 1e-12:
-        g[:3, :3] = np.eye(3) + W
+        g[:3, :3] = _I3 + W
         g[:3, 3] = v + 0.5 * W @ v
         return g
     a = np.sin(th) / th
     b = (1.0 - np.cos(th)) / th**2
     c = (th - np.sin(th)) / th**3
     W2 = W @ W
-    g[:3, :3] = np.eye(3) + a * W + b * W2
-    g[:3, 3] = (np.eye(3) + b * W + c * W2) @ v
+    g[:3, :3] = _I3 + a * W + b * W2
+    g[:3, 3] = (_I3 + b * W + c * W2) @ v
     return g
 
 

@@ -221,7 +221,7 @@ def _designs_at(base_idx: int, base: Vec, fo: FingerOptions, O: Vec, vt: _Vector
     """
     out: dict[tuple, tuple[Design, tuple]] = {}
     r = _radial(base)
-    memo: dict = {}
+    variants: dict[int, list[tuple]] = {}  # chain length -> _variants
     words: dict[int, tuple[int, str]] = {}  # id(word) -> (its direction's id, -1 if parallel; label)
     held = []  # the words, alive while ``words`` holds their ids
     parallel: dict[tuple[int, int], bool] = {}
@@ -244,8 +244,11 @@ def _designs_at(base_idx: int, base: Vec, fo: FingerOptions, O: Vec, vt: _Vector
                 prev = v
             else:
                 if _u_ok(top, slots, ids, vt, parallel):
-                    labels = ",".join(lab for _, lab in combo)
-                    _add_designs(out, base_idx, base, fo, top, slots, tuple(ids), labels, r, O, vt, memo)
+                    k = len(top)
+                    if k not in variants:
+                        variants[k] = _variants(base, fo, k, r, O, vt)
+                    _add_designs(out, base_idx, fo, top, slots, tuple(ids), ",".join(lab for _, lab in combo),
+                                 variants[k], vt)
     return sorted(out.values(), key=lambda d: _sort_key(d[0], fo))
 
 
@@ -268,31 +271,39 @@ def _u_ok(top: str, slots: list[int], ids: list[int], vt: _Vectors, memo: dict) 
     return True
 
 
-def _add_designs(out: dict, base_idx, base, fo, top, slots, ids, labels, r, O, vt: _Vectors, memo) -> None:
+def _variants(base, fo: FingerOptions, k: int, r, O, vt: _Vectors) -> list[tuple]:
+    """Per finger length and contact of a chain of ``k`` joints (in option order): its label
+    suffix, points, contact point and normal, their ids in ``vt``, and one id of their
+    rounded geometry (what tells two designs of one axis combination apart)."""
+    out = []
+    for length in fo.lengths:
+        for ct in fo.contact_types:
+            points, cp, normal = _points(base, fo, k, length, ct, r, O)
+            pids = tuple(vt.add_pt(p) for p in points)
+            cpid = vt.add_pt(cp)
+            cnid = -1 if normal is None else vt.add_dir(normal)
+            geo = vt.intern(("variant", ct.value, tuple(vt.pt_ids[p] for p in pids), vt.pt_ids[cpid],
+                             -1 if cnid < 0 else vt.dir_ids[cnid]))
+            out.append((f"/{length}/{ct.value}", ct, points, cp, normal, pids, cpid, cnid, geo))
+    return out
+
+
+def _add_designs(out: dict, base_idx: int, fo: FingerOptions, top: str, slots, ids: tuple, labels: str,
+                 variants: list[tuple], vt: _Vectors) -> None:
     """Add the designs of one resolved axis combination (each length and contact) not in ``out``."""
-    k = len(top)
     axes, pos = [], 0
     for n in slots:
         axes.append(tuple(vt.dirs[v] for v in ids[pos : pos + n]))
         pos += n
     axes_t = tuple(axes)
     dk = tuple(vt.dir_ids[v] for v in ids)
-    for length in fo.lengths:
-        for ct in fo.contact_types:
-            got = memo.get((k, length, ct))
-            if got is None:
-                points, cp, normal = _points(base, fo, k, length, ct, r, O)
-                pids = tuple(vt.add_pt(p) for p in points)
-                cn = -1 if normal is None else vt.add_dir(normal)
-                got = memo[(k, length, ct)] = (points, cp, normal, pids, vt.add_pt(cp), cn,
-                                               tuple(vt.pt_ids[p] for p in pids))
-            points, cp, normal, pids, cpid, cnid, pk = got
-            # the pitch is the base's for every design here: topology and ids decide
-            key = (top, ct, dk, pk, vt.pt_ids[cpid], -1 if cnid < 0 else vt.dir_ids[cnid])
-            if key not in out:
-                d = Design(base_idx, f"{top}({labels})/{length}/{ct.value}", top, axes_t, points, ct, cp, normal,
-                           fo.pitch)
-                out[key] = (d, (ids, pids, cpid, cnid))
+    head = f"{top}({labels})"
+    for suffix, ct, points, cp, normal, pids, cpid, cnid, geo in variants:
+        # the pitch is the base's for every design here: topology and ids decide
+        key = (top, dk, geo)
+        if key not in out:
+            out[key] = (Design(base_idx, head + suffix, top, axes_t, points, ct, cp, normal, fo.pitch),
+                        (ids, pids, cpid, cnid))
 
 
 def _points(base, fo, k, length, ct, r, O):
@@ -414,10 +425,12 @@ class _Vectors:
         A = np.full((n, ns), -1, np.int64)
         P = np.full((n, nj), -1, np.int64)
         pitches: dict = {}
+        tops: dict[str, int] = {}  # numbers of this table's own (its rows meet only each other)
+        contacts: dict = {}
         for i, (ids, pids, _, _) in enumerate(geo):
             A[i, : len(ids)] = ids
             P[i, : len(pids)] = pids
-        head = np.array([(d.base, self.intern(("top", d.topology)), self.intern(("contact", d.contact_type.value)),
+        head = np.array([(d.base, tops.setdefault(d.topology, len(tops)), contacts.setdefault(d.contact_type, len(contacts)),
                           pitches.setdefault(d.pitch, len(pitches)) if "H" in d.topology else -1, g[2], g[3])
                          for d, g in zip(designs, geo)], dtype=np.int64).reshape(n, 6)
         return {"head": head, "axes": A, "points": P, "pitches": list(pitches)}
@@ -446,7 +459,7 @@ def _match(ident: np.ndarray, img: np.ndarray) -> np.ndarray:
     n = len(ident)
     if n == 0:
         return np.zeros(0, np.int64)
-    both = np.vstack([ident, img])
+    both = _pack(np.vstack([ident, img]))
     order = np.lexsort(both.T[::-1])  # rows sorted; equal rows adjacent
     s = both[order]
     group = np.cumsum(np.r_[True, (s[1:] != s[:-1]).any(axis=1)]) - 1
@@ -455,6 +468,24 @@ def _match(ident: np.ndarray, img: np.ndarray) -> np.ndarray:
     where = np.full(int(group[-1]) + 1, -1, np.int64)
     where[inv[:n]] = np.arange(n)
     return where[inv[n:]]
+
+
+def _pack(rows: np.ndarray) -> np.ndarray:
+    """Rows of small non-negative-or--1 ids, several to an int64 column (equal rows stay
+    equal, distinct ones distinct): fewer keys for the sort."""
+    x = rows + 1
+    bits = max(int(x.max(initial=0)).bit_length(), 1)
+    per = 62 // bits
+    if per < 2:
+        return rows
+    cols = []
+    for j in range(0, x.shape[1], per):
+        part = x[:, j : j + per]
+        c = np.zeros(len(x), np.int64)
+        for i in range(part.shape[1]):
+            c = (c << bits) | part[:, i]
+        cols.append(c)
+    return np.stack(cols, axis=1)
 
 
 _EYE = np.eye(3).tolist()
