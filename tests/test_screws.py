@@ -42,3 +42,30 @@ def test_point_velocity_matches_finite_difference():
     h = 1e-6
     fd = (screws.act(screws.exp6(h * xi), p) - screws.act(screws.exp6(-h * xi), p)) / (2 * h)
     assert np.allclose(fd, screws.point_velocity(xi, p), atol=1e-6)
+
+
+def _exp6_plain(xi):
+    """exp6 as the formula reads (identity matrices and norm per call): the reference."""
+    xi = np.asarray(xi, dtype=float)
+    w, v = xi[:3], xi[3:]
+    th = np.linalg.norm(w)
+    W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    g = np.eye(4)
+    if th < 1e-12:
+        g[:3, :3] = np.eye(3) + W
+        g[:3, 3] = v + 0.5 * W @ v
+        return g
+    a, b, c = np.sin(th) / th, (1.0 - np.cos(th)) / th**2, (th - np.sin(th)) / th**3
+    g[:3, :3] = np.eye(3) + a * W + b * (W @ W)
+    g[:3, 3] = (np.eye(3) + b * W + c * (W @ W)) @ v
+    return g
+
+
+def test_exp6_is_the_plain_formula_bit_for_bit():
+    rng = np.random.default_rng(5)
+    X = rng.standard_normal((2000, 6)) * rng.choice([1e-14, 1e-9, 1e-3, 1.0, 30.0], size=(2000, 1))
+    X[::5, :3] = 0.0
+    for x in X:
+        assert screws.exp6(x).tobytes() == _exp6_plain(x).tobytes()
+        w = x[:3]
+        assert screws.hat3(w).tobytes() == np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]).tobytes()
