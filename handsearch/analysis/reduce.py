@@ -393,12 +393,26 @@ def _vocabulary(hand: HandSpec) -> list[Subgroup]:
         if not any(geom.parallel(d, e) for e, _ in uniq):
             uniq.append((d, lab))
     out: list[Subgroup] = []
+    # two rotations are equal only about parallel directions: each new one is compared with
+    # the rotations about directions parallel to its own (the answer of ``r in out``, at a
+    # fraction of the comparisons)
+    by_dir: list[list[Subgroup]] = [[] for _ in uniq]
+    canon: dict[int, tuple] = {}  # uniq index -> the direction its rotations carry
+    par: dict[tuple[int, int], bool] = {}
     names = [n for n in pts if n != "O"] + ["O"]
     for n in names:
-        for d, lab in uniq:
+        for a, (d, lab) in enumerate(uniq):
             r = sg.R(geom.vec(pts[n]), d, point_label=n, axis_label=lab)
-            if r not in out:
+            canon.setdefault(a, r.direction)
+            near = []
+            for b, u in canon.items():
+                if (a, b) not in par:
+                    par[a, b] = par[b, a] = geom.parallel(canon[a], u)
+                if par[a, b]:
+                    near += by_dir[b]
+            if r not in near:
                 out.append(r)
+                by_dir[a].append(r)
     for d, lab in uniq:
         out.append(sg.T(d, axis_label=lab))
     return out
