@@ -110,7 +110,7 @@ def generic_pose(hand: HandSpec, fig, seed: int, target: float = 0.05, steps: in
         cfg = start
         for _ in range(steps):
             if numeric.figures_at(model, cfg).key() == fig.generic.key():
-                moved = repose(hand, cfg)
+                moved = repose(hand, cfg, model)
                 c = conditioning(numeric.build(moved))
                 if c > best_c:
                     best, best_c = moved, c

@@ -10,15 +10,16 @@ import dataclasses
 import numpy as np
 
 from handsearch.core import geom, screws
-from handsearch.engine.numeric import Config, build
+from handsearch.engine.numeric import Config, Model, build
 from handsearch.model.pairs import Move
 from handsearch.model.spec import Contact, Finger, HandSpec
 
 __all__ = ["repose"]
 
 
-def repose(hand: HandSpec, cfg: Config) -> HandSpec:
-    """The hand with its reference pose moved to configuration ``cfg`` of :func:`build`.
+def repose(hand: HandSpec, cfg: Config, model: Model | None = None) -> HandSpec:
+    """The hand with its reference pose moved to configuration ``cfg`` of :func:`build`
+    (``model``: ``build(hand)``, when the caller has it already).
 
     Every joint's point and axes, every contact point and normal and the object point O
     are carried along by the fingers' motion, names unchanged (geometry becomes float).
@@ -35,7 +36,7 @@ def repose(hand: HandSpec, cfg: Config) -> HandSpec:
     >>> figures(moved).object_dof, moved.fingers[0].contact.name
     (4, 'C1')
     """
-    model = build(hand)
+    model = build(hand) if model is None else model
     L = model.scale
 
     def palm(g):  # scaled displacement -> palm units
