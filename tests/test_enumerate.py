@@ -161,3 +161,39 @@ def test_bad_space_file_cli_error(tmp_path, capsys):
     assert enumerate_cli.main([str(p), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "bad.yaml: finger.topologies[0]: must be a string of joint letters" in err
+
+
+def test_full_stage_starts_from_the_judge(tmp_path, monkeypatch):
+    """The full analysis of the top takes the judge's figures and primitive checks: the
+    same scores as analysing from scratch, and the figures computed once per judged row."""
+    import json
+
+    from handsearch.design import score
+
+    calls = []
+    real = numeric.figures
+    monkeypatch.setattr(numeric, "figures", lambda *a, **k: calls.append(1) or real(*a, **k))
+    run = _run(tmp_path, top=2, jobs=1, chunk_size=16)
+    assert run.counts["top_full"] == 2 and len(calls) == run.counts["judged"]
+    cat = generate.catalog(load_space(QS))
+    row = run.table.iloc[0]
+    vals, fig = score.judge_scores(cat, row, seed=0)
+    judged = json.loads(json.dumps(vals))
+    again = score.full_scores(cat, row, 0, True, judged=judged, fig=fig)
+    fresh = score.full_scores(cat, row, 0, True)
+    assert json.dumps(again, sort_keys=True, default=str) == json.dumps(fresh, sort_keys=True, default=str)
+
+
+def test_drawings_are_of_the_final_top(tmp_path, monkeypatch):
+    """The pool draws the top once it is final; were it another top, it is drawn again."""
+    ref = _run(tmp_path / "ref", top=2, jobs=1, chunk_size=8, report=True)
+    real = ec._Refiner.run
+
+    def wrong_top(self, on_top=None):
+        return real(self, lambda head: on_top(head.iloc[::-1].assign(rank=head["rank"].to_numpy())))
+
+    monkeypatch.setattr(ec._Refiner, "run", wrong_top)
+    run = _run(tmp_path / "b", top=2, jobs=1, chunk_size=8, report=True)
+    assert list(run.table["key"][:2]) == list(ref.table["key"][:2])
+    for f in ("rank-0001.png", "rank-0002.png"):
+        assert (tmp_path / "b" / "figures" / f).read_bytes() == (tmp_path / "ref" / "figures" / f).read_bytes()

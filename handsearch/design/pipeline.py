@@ -497,10 +497,14 @@ def _top_hand(cat, space: Space, r) -> HandSpec:
                                actuated=tuple(str(r["actuated"]).split()), name=f"{space.name}-rank-{int(r['rank']):04d}")
 
 
+def _drawn_as(head: pd.DataFrame, out: Path) -> list[tuple[Path, str]]:
+    """Per top row, its drawing's path and title."""
+    return [(out / f"figures/rank-{int(r):04d}.png", f"#{int(r)} {k}") for r, k in zip(head["rank"], head["key"])]
+
+
 def _draw_tasks(head: pd.DataFrame, cat, space: Space, out: Path) -> list[tuple]:
     """The drawings of the top rows ``head``: ``(hand, path, title)`` each."""
-    return [(_top_hand(cat, space, r), out / f"figures/rank-{int(r['rank']):04d}.png", f"#{int(r['rank'])} {r['key']}")
-            for _, r in head.iterrows()]
+    return [(_top_hand(cat, space, r), *name) for (_, r), name in zip(head.iterrows(), _drawn_as(head, out))]
 
 
 def _write_top(ranked: pd.DataFrame, cat, space: Space, out: Path, top: int, seed: int, ref) -> list:
@@ -597,13 +601,13 @@ def enumerate_space(
         tables.write_markdown(ranked, out, title, counts, warning=warning)
         if report:
             html.write_report(ranked, out, title, counts, details, warning=warning)
+        versions = _versions()  # its imports while the pool draws
         drawn, results = drawing
         for _ in results:  # the drawings' errors surface here
             pass
-        final = _draw_tasks(ranked.head(top), cat, space, out) if report else []
-        if [t[1:] for t in final] != [t[1:] for t in drawn]:  # not the top drawn (run() says it cannot be)
+        if report and _drawn_as(ranked.head(top), out) != [t[1:] for t in drawn]:  # run() says it cannot be
             log.warning("the top changed after it was drawn: drawing it again")
-            for _ in _map(pool, _draw_task, final):
+            for _ in _map(pool, _draw_task, _draw_tasks(ranked.head(top), cat, space, out)):
                 pass
     finally:
         if pool is not None:
@@ -618,7 +622,7 @@ def enumerate_space(
         "top": top, "limit": limit, "judge_limit": judge_limit, "time_limit": time_limit, "jobs": jobs,
         "chunk_size": chunk_size, "mode": "sample" if space.sample else "exhaustive",
         "symmetries": [s.name for s in cat.symmetries], "counts": counts, "timings": timings,
-        "versions": _versions(), "columns": list(ranked.columns),
+        "versions": versions, "columns": list(ranked.columns),
         "rank_by": [str(k) for k in space.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "layout_timeout_s": layout_timeout, "failed": failed,
     }
