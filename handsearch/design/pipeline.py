@@ -25,7 +25,9 @@ Stages:
    ``time_limit`` stops it (``stopped_by``; every output warns, and the ``verified``
    column marks the judged rows).  The verified rows of the final top then get
    :func:`handsearch.analysis.analyze.analyze` (composition, verdict, derivation;
-   ``stage = 'full'``, cached in ``OUT/checkpoint/full/``): only rows that end in the top.
+   ``stage = 'full'``, cached in ``OUT/checkpoint/full/``): only rows that end in the top,
+   starting from the judge's figures and primitive checks (kept in memory for the rows
+   this run judged; a resumed run computes them again, to the same numbers).
 4. **export** -- :mod:`handsearch.report`; the pool of ``--jobs`` workers draws the top's
    pictures meanwhile (queued as soon as the top is final, behind its full analyses).
 
