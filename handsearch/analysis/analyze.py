@@ -25,7 +25,7 @@ from handsearch.algebra.subgroups import Product
 from handsearch.analysis.degenerate import geometry_notes, rank_notes
 from handsearch.analysis.reduce import reduce_hand
 from handsearch.engine import numeric
-from handsearch.engine.check import CheckResult, check, conditioning
+from handsearch.engine.check import CheckResult, Verdicts, check, conditioning
 from handsearch.engine.repose import repose
 from handsearch.model.spec import HandSpec
 
@@ -81,11 +81,11 @@ class AnalysisResult:
         }
 
 
-def _verify(hand: HandSpec, d: Description, locked=(), seed: int = 0) -> str:
+def _verify(hand: HandSpec, d: Description, verdicts: Verdicts, locked=(), seed: int = 0) -> str:
     """Verdict of a described space: check its subgroup against the finite manifold."""
     if d.subgroup is None:
         return "numeric"
-    return check(hand, Product((d.subgroup,)) if d.subgroup.dim else Product(()), seed=seed, locked=locked).verdict
+    return verdicts(hand, Product((d.subgroup,)) if d.subgroup.dim else Product(()), seed=seed, locked=locked)
 
 
 def _pick(fig: numeric.NumericFigures, attr: str) -> tuple[np.ndarray, bool]:
@@ -155,15 +155,15 @@ def _figure_notes(hand: HandSpec, fig: numeric.NumericFigures) -> list[str]:
     return notes
 
 
-def _described(hand: HandSpec, fig, attr: str, seed: int, locked=()) -> tuple[Description, str]:
+def _described(hand: HandSpec, fig, attr: str, seed: int, verdicts: Verdicts, locked=()) -> tuple[Description, str]:
     """Stage 2: a twist space in subgroup notation, with its verdict (``numeric`` when the
     twists come from a generic configuration rather than the reference pose)."""
     tw, at_ref = _pick(fig, attr)
     d = describe(tw, hand.points())
-    return d, (_verify(hand, d, locked=locked, seed=seed) if at_ref else "numeric")
+    return d, (_verify(hand, d, verdicts, locked=locked, seed=seed) if at_ref else "numeric")
 
 
-def _reduction(hand: HandSpec, fig, seed: int, notes: list[str]):
+def _reduction(hand: HandSpec, fig, seed: int, notes: list[str], verdicts: Verdicts):
     """Stage 3: the symbolic reduction, at a generic pose when the reference is singular."""
     red_hand = hand
     if fig.reference_singular:
@@ -174,7 +174,7 @@ def _reduction(hand: HandSpec, fig, seed: int, notes: list[str]):
                 "the composition and derivation are taken at a generic configuration near the "
                 "singular reference pose: every joint, contact and O moved with the fingers"
             )
-    red = reduce_hand(red_hand, seed=seed)
+    red = reduce_hand(red_hand, seed=seed, verdicts=verdicts)
     notes.extend(red.notes)
     return red
 
@@ -192,8 +192,9 @@ def analyze(
     """
     fig = numeric.figures(hand, samples=samples, seed=seed) if figures is None else figures
     notes = _figure_notes(hand, fig)
-    motion, m_verdict = _described(hand, fig, "object_twists", seed)
-    unc, u_verdict = _described(hand, fig, "uncontrollable_twists", seed, locked=hand.actuated)
+    verdicts = Verdicts()  # one analysis asks some claims twice: each is checked once
+    motion, m_verdict = _described(hand, fig, "object_twists", seed, verdicts)
+    unc, u_verdict = _described(hand, fig, "uncontrollable_twists", seed, verdicts, locked=hand.actuated)
     motion_text, motion_prose = motion.notation, motion.prose
     derivation: tuple = ()
     graph = None
@@ -204,7 +205,7 @@ def analyze(
             "(linkage couplings as constraints of the mechanism, checked with them), not a derived product"
         )
     if symbolic and not hand.couplings:
-        red = _reduction(hand, fig, seed, notes)
+        red = _reduction(hand, fig, seed, notes, verdicts)
         motion_text, m_verdict, derivation = red.motion, red.verdict, tuple(red.steps)
         motion_prose = red.description or motion_prose
         graph = red.graph

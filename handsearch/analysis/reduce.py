@@ -51,7 +51,7 @@ from handsearch.algebra.subgroups import Kind, Product, Subgroup
 from handsearch.core import geom, linalg
 from handsearch.core.tolerances import RANK_TOL
 from handsearch.engine import numeric
-from handsearch.engine.check import check
+from handsearch.engine.check import Verdicts, check
 from handsearch.model.pairs import Motion, Move
 from handsearch.model.spec import Contact, ContactType, Finger, HandSpec, JointType
 
@@ -437,6 +437,7 @@ class _Ctx:
     locked: tuple[str, ...]
     seed: int
     vocab: tuple[Subgroup, ...]
+    verdicts: Verdicts  #: shared by a hand's reductions (and its analysis)
 
 
 def _subhand_dim_and_tangent(ctx: _Ctx, fingers) -> tuple[int, np.ndarray]:
@@ -452,7 +453,7 @@ def _subhand_dim_and_tangent(ctx: _Ctx, fingers) -> tuple[int, np.ndarray]:
 def _verdict(ctx: _Ctx, fingers, factors) -> str:
     sub = ctx.hand.subhand(fingers)
     locked = [c for c in ctx.locked if c in sub.coordinates]
-    return check(sub, Product(tuple(factors)), seed=ctx.seed, locked=locked).verdict
+    return ctx.verdicts(sub, Product(tuple(factors)), seed=ctx.seed, locked=locked)
 
 
 def _search_middle(ctx: _Ctx, fingers, left, right, dim, tangent) -> tuple[list[Subgroup] | None, str]:
@@ -612,17 +613,22 @@ def _reduce(ctx: _Ctx, prefix: str) -> tuple[_Set, list[Step], str]:
     return cur, steps, verdict
 
 
-def reduce_hand(hand: HandSpec, figures=None, seed: int = 0) -> Reduction:
-    """Reduce the graph of kinematic constraints of ``hand``; motion and uncontrollable motion."""
+def reduce_hand(hand: HandSpec, figures=None, seed: int = 0, verdicts: Verdicts | None = None) -> Reduction:
+    """Reduce the graph of kinematic constraints of ``hand``; motion and uncontrollable motion.
+
+    ``verdicts``: the :class:`~handsearch.engine.check.Verdicts` to check claims with (a
+    caller's, to share checks it asks too; else a fresh one).
+    """
     scale = hand.length_scale()
     vocab = tuple(_vocabulary(hand))
-    ctx = _Ctx(hand, scale, (), seed, vocab)
+    verdicts = Verdicts() if verdicts is None else verdicts
+    ctx = _Ctx(hand, scale, (), seed, vocab, verdicts)
     final, steps, verdict = _reduce(ctx, "")
     notes: list[str] = []
     if figures is not None and figures.reference_singular:
         notes.append("the reduction uses the reference pose, which is singular: its verdicts are taken there "
                      "(analysis.analyze derives at a generic configuration instead)")
-    lctx = _Ctx(hand, scale, tuple(hand.actuated), seed, vocab)
+    lctx = _Ctx(hand, scale, tuple(hand.actuated), seed, vocab, verdicts)
     if hand.actuated:
         lfinal, lsteps, lverdict = _reduce(lctx, "L")
         steps += lsteps

@@ -33,14 +33,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from handsearch.algebra.subgroups import Product
+from handsearch.algebra.subgroups import S2, Product
 from handsearch.core import linalg
 from handsearch.core.tolerances import FINITE_TOL, GEOM_TOL, RANK_TOL
 from handsearch.engine import numeric
 from handsearch.errors import NumericError
 from handsearch.model.spec import HandSpec
 
-__all__ = ["FINITE_TOL", "SCALES", "CheckResult", "check", "check_model", "product_dim", "product_twists"]
+__all__ = ["FINITE_TOL", "SCALES", "CheckResult", "Verdicts", "check", "check_model", "product_dim", "product_twists"]
 
 SCALES = (0.04, 0.02, 0.01, 0.005)  #: sample sizes (scaled units: radians and lengths / L)
 ORDER_SLOPE = 1.6  #: log-log slope at or above which a residual counts as O(t²)
@@ -216,6 +216,50 @@ def check(hand: HandSpec, product: Product, seed: int = 0, locked=(), directions
     model = numeric.build(hand, locked=locked)
     res = check_model(model, product, seed=seed, directions=directions)
     return CheckResult(**{**{f: getattr(res, f) for f in res.__slots__}, "locked": tuple(locked)})
+
+
+class Verdicts:
+    """:func:`check`'s verdicts, each claim checked once (one analysis asks some twice).
+
+    A verdict depends on the hand's geometry, coordinates and actuation, the claim's
+    subgroups' exact geometry, the seed and the locked coordinates, not on the hand's name
+    or the subgroups' labels: those are the key (exact ``repr`` of the values, so ``1`` and
+    ``1.0``, or ``0.0`` and ``-0.0``, stay apart).
+
+    Examples
+    --------
+    >>> from handsearch.model.handfile import load_hand
+    >>> from handsearch.algebra.expr import parse
+    >>> hand = load_hand("search_spaces/hands/2F-2RR.yaml")
+    >>> v = Verdicts()
+    >>> v(hand, parse("G(y)*R(C1,c1c2)", hand)), v(hand, parse("G(y)*R(C1,c1c2)", hand)), len(v)
+    ('finite', 'finite', 1)
+    >>> v(hand, parse("G(y)", hand)), len(v)
+    ('no', 2)
+    """
+
+    __slots__ = ("_seen",)
+
+    def __init__(self) -> None:
+        self._seen: dict[tuple, str] = {}
+
+    def __len__(self) -> int:
+        return len(self._seen)
+
+    def __call__(self, hand: HandSpec, product: Product, seed: int = 0, locked=()) -> str:
+        key = (repr((hand.fingers, hand.actuated, hand.reference, hand.units, hand.couplings)),
+               repr(tuple(_geometry(f) for f in product.factors)), seed, tuple(locked))
+        got = self._seen.get(key)
+        if got is None:
+            got = self._seen[key] = check(hand, product, seed=seed, locked=locked).verdict
+        return got
+
+
+def _geometry(f) -> tuple:
+    """What of a factor its twists depend on (its labels left out)."""
+    if isinstance(f, S2):
+        return ("S2", _geometry(f.first), _geometry(f.second))
+    return (f.kind, f.point, f.direction, f.pitch, f.anchor)
 
 
 def contained_in_motion(hand: HandSpec, product: Product, seed: int = 0, locked=(), directions: int = 4) -> str:
