@@ -164,3 +164,17 @@ def test_kernel_projection_is_the_orthogonal_projection():
     ref = np.einsum("bjk,bj,bjl,bl->bk", Vt, ker.astype(float), Vt, z)
     assert np.abs(p - ref).max() < 1e-12
     assert np.array_equal(p, kernels.kernel_projection_numpy(M, z, RANK_TOL))
+
+
+def test_row_basis_spans_the_rows():
+    rng = np.random.default_rng(9)
+    M = rng.standard_normal((300, 18, 27))
+    M[::3, 5] = 2.0 * M[::3, 2]
+    Q, rank = kernels.row_basis(M, RANK_TOL)
+    assert np.array_equal(rank, linalg._svd_rank(M))
+    eye = np.eye(18)[None]
+    assert np.abs(Q @ np.swapaxes(Q, 1, 2) - eye * (np.arange(18) < rank[:, None])[:, None, :]).max() < 1e-12
+    # every row of M lies in the span of Q
+    assert np.abs(M - M @ np.swapaxes(Q, 1, 2) @ Q).max() < 1e-10
+    Qn, rn = kernels.row_basis_numpy(M, RANK_TOL)
+    assert np.array_equal(Q, Qn) and np.array_equal(rank, rn)

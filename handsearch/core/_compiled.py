@@ -371,6 +371,65 @@ def newton_step(J, r, rcond):
 
 
 @nb.njit(cache=True, nogil=True)
+def _row_basis_one(Mb, rank_tol, W, Q, nrm, used):
+    """Orthonormal rows ``Q[:k]`` spanning the rows of ``Mb``; returns ``k``."""
+    q, n = Mb.shape
+    for i in range(q):
+        for j in range(n):
+            W[i, j] = Mb[i, j]
+            Q[i, j] = 0.0
+        used[i] = False
+    big = 0.0
+    for i in range(q):
+        s = 0.0
+        for j in range(n):
+            s += W[i, j] * W[i, j]
+        nrm[i] = s
+        big = max(big, s)
+    tol = rank_tol * max(1.0, np.sqrt(big))
+    k = 0
+    while k < q:
+        p = -1
+        best = 0.0
+        for i in range(q):
+            if not used[i] and (p < 0 or nrm[i] > best):
+                best = nrm[i]
+                p = i
+        if p < 0 or not (np.sqrt(best) > tol):
+            break
+        used[p] = True
+        d = np.sqrt(best)
+        for j in range(n):
+            Q[k, j] = W[p, j] / d
+        for i in range(q):
+            if not used[i]:
+                s = 0.0
+                for j in range(n):
+                    s += Q[k, j] * W[i, j]
+                t = 0.0
+                for j in range(n):
+                    W[i, j] = W[i, j] - s * Q[k, j]
+                    t += W[i, j] * W[i, j]
+                nrm[i] = t
+        k += 1
+    return k
+
+
+@nb.njit(cache=True, nogil=True)
+def row_basis(M, rank_tol):
+    """``kernels.row_basis_numpy``, row by row (the same operations in the same order)."""
+    R, q, n = M.shape
+    Q = np.empty((R, q, n))
+    rank = np.empty(R, np.int64)
+    W = np.empty((q, n))
+    nrm = np.empty(q)
+    used = np.empty(q, np.bool_)
+    for b in range(R):
+        rank[b] = _row_basis_one(M[b], rank_tol, W, Q[b], nrm, used)
+    return Q, rank
+
+
+@nb.njit(cache=True, nogil=True)
 def kernel_projection(M, z, rank_tol):
     """``kernels.kernel_projection_numpy``, row by row (the same operations in the same order)."""
     R, q, n = M.shape
@@ -380,43 +439,7 @@ def kernel_projection(M, z, rank_tol):
     nrm = np.empty(q)
     used = np.empty(q, np.bool_)
     for b in range(R):
-        for i in range(q):
-            for j in range(n):
-                W[i, j] = M[b, i, j]
-            used[i] = False
-        big = 0.0
-        for i in range(q):
-            s = 0.0
-            for j in range(n):
-                s += W[i, j] * W[i, j]
-            nrm[i] = s
-            big = max(big, s)
-        tol = rank_tol * max(1.0, np.sqrt(big))
-        k = 0
-        while k < q:
-            p = -1
-            best = 0.0
-            for i in range(q):
-                if not used[i] and (p < 0 or nrm[i] > best):
-                    best = nrm[i]
-                    p = i
-            if p < 0 or not (np.sqrt(best) > tol):
-                break
-            used[p] = True
-            d = np.sqrt(best)
-            for j in range(n):
-                Q[k, j] = W[p, j] / d
-            for i in range(q):
-                if not used[i]:
-                    s = 0.0
-                    for j in range(n):
-                        s += Q[k, j] * W[i, j]
-                    t = 0.0
-                    for j in range(n):
-                        W[i, j] = W[i, j] - s * Q[k, j]
-                        t += W[i, j] * W[i, j]
-                    nrm[i] = t
-            k += 1
+        k = _row_basis_one(M[b], rank_tol, W, Q, nrm, used)
         for j in range(n):
             out[b, j] = z[b, j]
         for _ in range(2):

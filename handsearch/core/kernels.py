@@ -50,6 +50,8 @@ __all__ = [
     "ranks",
     "residual",
     "residual_numpy",
+    "row_basis",
+    "row_basis_numpy",
     "status",
 ]
 
@@ -158,14 +160,13 @@ def newton_step_numpy(J: np.ndarray, r: np.ndarray, rcond: float = STEP_RCOND) -
     return -s
 
 
-def kernel_projection_numpy(M: np.ndarray, z: np.ndarray, rank_tol: float) -> np.ndarray:
-    """Orthogonal projections of vectors ``z`` ``(R, n)`` onto the kernels of ``M`` ``(R, q, n)``.
+def row_basis_numpy(M: np.ndarray, rank_tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Orthonormal bases of the row spaces of ``M`` ``(R, q, n)``: ``Q`` ``(R, q, n)`` (rows
+    past each rank zero) and the ranks ``(R,)``.
 
-    The row space of ``M`` by modified Gram--Schmidt with pivoting (the row with the largest
-    remaining norm first), up to the first remaining norm at most ``rank_tol · max(1, the
-    largest row norm)``; then ``z`` minus its components along that basis, twice.  The
-    projection depends on the kernel only, not on the basis a factorization picks inside
-    it, so rounding moves it by rounding.  Sums in index order, one operation at a time.
+    Modified Gram--Schmidt with pivoting (the row with the largest remaining norm first), up
+    to the first remaining norm at most ``rank_tol · max(1, the largest row norm)``.  Sums in
+    index order, one operation at a time.
     """
     R, q, n = M.shape
     W = M.astype(float, copy=True)
@@ -201,6 +202,16 @@ def kernel_projection_numpy(M: np.ndarray, z: np.ndarray, rank_tol: float) -> np
         for j in range(n):
             t = t + W[:, :, j] * W[:, :, j]
         nrm = np.where(upd, t, nrm)
+    return Q, rank
+
+
+def kernel_projection_numpy(M: np.ndarray, z: np.ndarray, rank_tol: float) -> np.ndarray:
+    """Orthogonal projections of vectors ``z`` ``(R, n)`` onto the kernels of ``M`` ``(R, q, n)``:
+    ``z`` minus its components along :func:`row_basis_numpy`'s basis, twice.  The projection
+    depends on the kernel only, not on the basis a factorization picks inside it, so
+    rounding moves it by rounding."""
+    R, q, n = M.shape
+    Q, rank = row_basis_numpy(M, rank_tol)
     out = z.astype(float, copy=True)
     for _ in range(2):
         for c in range(q):
@@ -221,7 +232,7 @@ def _build():
     """The numba kernels ``(limbs, (rel, log6), exp6_left)`` (compiled on first import)."""
     from handsearch.core import _compiled as c
 
-    return c.limbs, (c.rel, c.log6), c.exp6_left, c.qr_ranks, c.newton_step, c.kernel_projection
+    return c.limbs, (c.rel, c.log6), c.exp6_left, c.qr_ranks, c.newton_step, c.kernel_projection, c.row_basis
 
 
 def _exp_terms(xi: np.ndarray):
@@ -251,7 +262,7 @@ def _exp6_left_compiled(k, xi, g):
 
 def _probe(kernels) -> bool:
     """Both paths on a seeded random batch (angles from 1e-5 to 2 rad, every branch)."""
-    k_limbs, k_residual, k_exp6_left, _, k_step, k_proj = kernels
+    k_limbs, k_residual, k_exp6_left, _, k_step, k_proj, k_rows = kernels
     rng = np.random.default_rng(20261215)
     tw = rng.standard_normal((64, 3, 5, 6))
     tw[:, :, 1, :3] = 0.0  # a prismatic column
@@ -267,6 +278,8 @@ def _probe(kernels) -> bool:
                 and np.array_equal(k_step(Js, rs, STEP_RCOND), newton_step_numpy(Js, rs))
                 and np.array_equal(k_proj(Js[:, 0].copy(), rs[:, :6].copy(), 1e-7),
                                    kernel_projection_numpy(Js[:, 0], rs[:, :6], 1e-7))
+                and all(np.array_equal(x, y) for x, y in zip(k_rows(Js[:, 0].copy(), 1e-7),
+                                                             row_basis_numpy(Js[:, 0], 1e-7)))
                 and np.array_equal(_residual_compiled(k_residual, gl, g), residual_numpy(gl, g))
                 and np.array_equal(_exp6_left_compiled(k_exp6_left, xi, g), exp6_left_numpy(xi, g)))
 
@@ -360,3 +373,11 @@ def kernel_projection(M: np.ndarray, z: np.ndarray, rank_tol: float) -> np.ndarr
     if k is None:
         return kernel_projection_numpy(M, z, rank_tol)
     return k[5](_c(M), _c(z), rank_tol)
+
+
+def row_basis(M: np.ndarray, rank_tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`row_basis_numpy`, compiled where available (the same floats)."""
+    k = compiled()
+    if k is None:
+        return row_basis_numpy(M, rank_tol)
+    return k[6](_c(M), rank_tol)

@@ -479,7 +479,8 @@ def _budget(J, actuable, kmax, rC=None):
     ill = _ambiguous(sJ, tolJ).any((1, 2))
     Ui = U * (np.arange(kc)[None, None, :] >= rJ[..., None])[:, :, None, :]
     # tangent space of the closure manifold
-    _, sA, Vt = np.linalg.svd(_closure(J), full_matrices=True)
+    A = _closure(J)
+    sA = np.linalg.svd(A, compute_uv=False)
     tolA = RANK_TOL * np.maximum(1.0, sA[:, :1])
     rA = (sA > tolA).sum(-1)
     ill |= _ambiguous(sA, tolA).any(1)
@@ -491,9 +492,9 @@ def _budget(J, actuable, kmax, rC=None):
     nc = len(cols)
     limb = cols // kc
     Pc = P[:, cols]
-    K = Vt * (np.arange(n + 6)[None, :] >= rA[:, None])[:, :, None]  # rows: a basis of K
-    Kc = K[:, :, cols]
-    X = np.swapaxes(K, 1, 2) @ Kc  # (B, n+6, nc): the functional x_j on K, as a vector
+    # the functional x_j on K, as a vector: column j of the projector on K = ker A
+    Q, _ = kernels.row_basis(A, RANK_TOL)
+    X = np.eye(n + 6)[:, cols] - np.swapaxes(Q, 1, 2) @ Q[:, :, cols]  # (B, n+6, nc)
     a = Ui.reshape(B, n, kc)[:, cols]  # idle components (in the limb's idle basis)
     for i in np.unique(limb):
         c = cols[limb == i]
