@@ -95,10 +95,14 @@ def _hard_matrices(rng, B=400):
 
 @needs_kernels
 def test_qr_ranks_equal_the_svd_rule():
+    """Ranks, and the rows with a singular value within ``guard`` of the tolerance."""
     rng = np.random.default_rng(5)
     for _ in range(60):
         M = _hard_matrices(rng)
         assert np.array_equal(linalg.batch_rank(M), linalg._svd_rank(M))
+        r, near = linalg.batch_rank(M, 1e3)
+        r0, near0 = linalg._svd_rank_near(M, 1e3)
+        assert np.array_equal(r, r0) and np.array_equal(near, near0)
 
 
 @needs_kernels
@@ -110,8 +114,8 @@ def test_qr_ranks_leave_near_tolerance_decisions_to_the_svd():
     s = np.array([1.0, 0.5, 0.2, 0.1, 0.0, 0.0])[None].repeat(300, 0)
     s[:, 4] = RANK_TOL * rng.uniform(0.6, 1.7, 300)
     M = U @ (s[:, :, None] * V)
-    _, sure = kernels.ranks(M, RANK_TOL)
-    assert not sure.any()
+    _, sure, clear = kernels.ranks(M, RANK_TOL)
+    assert not sure.any() and not clear.any()
     assert np.array_equal(linalg.batch_rank(M), linalg._svd_rank(M))
 
 

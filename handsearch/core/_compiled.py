@@ -202,13 +202,14 @@ def exp6_left(xi, th, st, ct, t3, g):
 
 
 @nb.njit(cache=True, nogil=True)
-def qr_ranks(M, rank_tol, out, sure):
+def qr_ranks(M, rank_tol, guard, out, sure, clear):
     """Ranks of stacked matrices ``M`` ``(B, r, c)`` by Householder QR with column pivoting,
     each with a proof that the SVD rule (singular values above ``rank_tol · max(1, σ₁)``)
     gives the same: with ``R₁₁`` the leading ``k × k`` block and ``R₂₂`` the rest,
     ``σ_{k+1} ≤ ‖R₂₂‖_F`` and ``σ_k ≥ 1 / ‖R₁₁⁻¹‖_F``, and ``|r₁₁| ≤ σ₁ ≤ ‖M‖_F`` bound the
     tolerance.  ``sure[b]`` is False where the bounds leave the decision open (the caller
-    asks the SVD there)."""
+    asks the SVD there); ``clear[b]`` where they put every singular value more than
+    ``guard`` times away from the tolerance."""
     B, r, c = M.shape
     A = np.empty((r, c))
     nrm = np.empty(c)
@@ -224,6 +225,7 @@ def qr_ranks(M, rank_tol, out, sure):
         kmax = min(r, c)
         k = 0
         big = 0.0
+        rest = 0.0
         while k < kmax:
             # the remaining columns' norms; pick the largest
             best, p, rest2 = -1.0, k, 0.0
@@ -239,6 +241,7 @@ def qr_ranks(M, rank_tol, out, sure):
                 big = np.sqrt(best)
             tol_lo = rank_tol * max(1.0, big)
             if np.sqrt(rest2) + slack < 0.5 * tol_lo:
+                rest = np.sqrt(rest2) + slack
                 break  # ‖R₂₂‖_F well below any tolerance the SVD could use: rank k
             if p != k:
                 for i in range(r):
@@ -268,6 +271,7 @@ def qr_ranks(M, rank_tol, out, sure):
         # σ_k ≥ 1/‖R₁₁⁻¹‖_F, against the largest tolerance the SVD could use
         tol_hi = rank_tol * max(1.0, fro)
         ok = True
+        lower = np.inf
         if k > 0:
             inv2 = 0.0
             for j in range(k):
@@ -286,9 +290,10 @@ def qr_ranks(M, rank_tol, out, sure):
                 if not ok:
                     break
             if ok:
-                lower = 1.0 / np.sqrt(inv2)
-                ok = lower - slack > 2.0 * tol_hi
+                lower = 1.0 / np.sqrt(inv2) - slack
+                ok = lower > 2.0 * tol_hi
         sure[b] = ok
+        clear[b] = ok and rest * guard < tol_lo and lower > guard * tol_hi
 
 
 @nb.njit(cache=True, nogil=True)

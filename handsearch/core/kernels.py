@@ -344,10 +344,11 @@ def exp6_left(xi: np.ndarray, g: np.ndarray) -> np.ndarray:
     return _exp6_left_compiled(k[2], _c(xi), _c(g))
 
 
-def ranks(M: np.ndarray, rank_tol: float) -> tuple[np.ndarray, np.ndarray] | None:
-    """Ranks of stacked matrices ``M`` ``(B, r, c)`` by pivoted QR, and where each is *sure*
-    to equal the SVD rule's (singular values above ``rank_tol · max(1, σ₁)``): bounds on
-    the singular values from the factorization decide it, with room for rounding; the
+def ranks(M: np.ndarray, rank_tol: float, guard: float = 1e3):
+    """Ranks of stacked matrices ``M`` ``(B, r, c)`` by pivoted QR, where each is *sure* to
+    equal the SVD rule's (singular values above ``rank_tol · max(1, σ₁)``), and where it is
+    *clear* (every singular value more than ``guard`` times away from the tolerance): bounds
+    on the singular values from the factorization decide both, with room for rounding; the
     caller takes the SVD for the rest.  ``None`` without the compiled kernels."""
     k = compiled()
     if k is None:
@@ -355,8 +356,9 @@ def ranks(M: np.ndarray, rank_tol: float) -> tuple[np.ndarray, np.ndarray] | Non
     M = _c(M).reshape((-1,) + M.shape[-2:])
     out = np.empty(len(M), np.int64)
     sure = np.empty(len(M), np.bool_)
-    k[3](M, rank_tol, out, sure)
-    return out, sure
+    clear = np.empty(len(M), np.bool_)
+    k[3](M, rank_tol, guard, out, sure, clear)
+    return out, sure, clear
 
 
 def newton_step(J: np.ndarray, r: np.ndarray) -> np.ndarray:

@@ -84,21 +84,38 @@ def tangent_contained(p: np.ndarray, twists: np.ndarray, L: float) -> bool:
     return scaled_rank(np.vstack([twists, p]), L) == scaled_rank(twists, L)
 
 
-def batch_rank(M: np.ndarray) -> np.ndarray:
-    """Numerical ranks of stacked matrices (the ``RANK_TOL`` rule)."""
+def batch_rank(M: np.ndarray, guard: float | None = None):
+    """Numerical ranks of stacked matrices (the ``RANK_TOL`` rule).
+
+    With ``guard``, also where a rank is *near* its tolerance: a singular value within
+    ``guard`` times of it (either side), so that rounding, or a configuration a hair away,
+    could decide it; returns ``(ranks, near)``.
+    """
     if M.shape[-1] == 0 or M.shape[-2] == 0:
-        return np.zeros(M.shape[:-2], np.int64)
-    got = kernels.ranks(M, RANK_TOL)
+        r = np.zeros(M.shape[:-2], np.int64)
+        return r if guard is None else (r, np.zeros(M.shape[:-2], bool))
+    g = 1.0 if guard is None else guard
+    got = kernels.ranks(M, RANK_TOL, g)
+    flat = M.reshape((-1,) + M.shape[-2:])
     if got is None:
-        return _svd_rank(M)
-    r, sure = got  # pivoted QR where its bounds prove the SVD's answer, the SVD elsewhere
-    if not sure.all():
-        flat = M.reshape((-1,) + M.shape[-2:])
-        r[~sure] = _svd_rank(flat[~sure])
-    return r.reshape(M.shape[:-2])
+        r, near = _svd_rank_near(flat, g)
+    else:  # pivoted QR where its bounds prove the SVD's answer, the SVD elsewhere
+        r, sure, clear = got
+        near = np.zeros(len(r), bool)
+        if not sure.all():
+            r[~sure], near[~sure] = _svd_rank_near(flat[~sure], g)
+        loose = sure & ~clear  # decided, but the bounds are too loose to say how clearly
+        if guard is not None and loose.any():
+            near[loose] = _svd_rank_near(flat[loose], g)[1]
+    r = r.reshape(M.shape[:-2])
+    return r if guard is None else (r, near.reshape(M.shape[:-2]))
 
 
 def _svd_rank(M: np.ndarray) -> np.ndarray:
+    return _svd_rank_near(M, 1.0)[0]
+
+
+def _svd_rank_near(M: np.ndarray, guard: float) -> tuple[np.ndarray, np.ndarray]:
     s = np.linalg.svd(M, compute_uv=False)
     tol = RANK_TOL * np.maximum(1.0, s[..., :1])
-    return (s > tol).sum(-1)
+    return (s > tol).sum(-1), ((s > tol / guard) & (s < tol * guard)).any(-1)

@@ -17,8 +17,9 @@ Zero columns change no rank, so with ``ρ`` the rank (singular values above
 **Budget actuation** (``actuation: {policy: budget, max: k}``) picks, per layout, the
 first subset in (size, lexicographic) order of at most ``k`` actuable coordinates with
 the fewest uncontrollable DOF -- the pick of locking every subset -- from one
-factorization of the closure's tangent space (:func:`_budget`); rows whose pick rests
-on a rank within ``GUARD`` of its tolerance are flagged ``ill_conditioned``.
+factorization of the closure's tangent space (:func:`_budget`).  Rows whose pick, or
+whose generic figures, rest on a rank within ``GUARD`` of its tolerance are flagged
+``ill_conditioned``: the screen's figure there is not sure (the judge decides the top).
 
 **Generic configurations** are reached in the batch as the numeric engine does one
 sample: a seeded random step of length ``step`` along the kernel of ``A`` (padding
@@ -256,14 +257,16 @@ def _intersection(J: np.ndarray, rJ: np.ndarray, extra: np.ndarray | None = None
     return tot - _coupling_rank(J, extra)
 
 
-def _coupling_rank(J: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
-    """``ρ`` of :func:`_coupling` of the limbs' column blocks (and ``extra``); 0 for one block."""
+def _coupling_rank(J: np.ndarray, extra: np.ndarray | None = None, guard: float | None = None):
+    """``ρ`` of :func:`_coupling` of the limbs' column blocks (and ``extra``); 0 for one block.
+    With ``guard``: ``(ρ, near)`` (:func:`handsearch.core.linalg.batch_rank`)."""
     blocks = _cols(J)
     if extra is not None:
         blocks.append(extra)
     if len(blocks) == 1:
-        return np.zeros(len(J), np.int64)
-    return linalg.batch_rank(_coupling(blocks))
+        r = np.zeros(len(J), np.int64)
+        return r if guard is None else (r, np.zeros(len(J), bool))
+    return linalg.batch_rank(_coupling(blocks), guard)
 
 
 def _dims(J, valid, locked, rC=None):
@@ -277,6 +280,22 @@ def _dims(J, valid, locked, rC=None):
     rF = linalg.batch_rank(np.swapaxes(F, -1, -2))
     unc = _intersection(F, rF)
     return idle + obj, obj, idle, unc, rJ, F, rF
+
+
+def _dims_near(J, valid, locked, rC):
+    """:func:`_dims` at the generic configuration, plus the rows where one of its rank
+    decisions (limbs, their coupling, both with the actuated columns locked) lies within
+    ``GUARD`` of its tolerance (``rC``: ``(ρ, near)`` of the coupling of ``J``)."""
+    rJ, near = linalg.batch_rank(np.swapaxes(J, -1, -2), GUARD)
+    obj = rJ.sum(1) - rC[0]
+    n = valid.sum((1, 2))
+    idle = n - rJ.sum(1)
+    F = J * (~locked)[..., None]
+    rF, nearF = linalg.batch_rank(np.swapaxes(F, -1, -2), GUARD)
+    cF, nearCF = _coupling_rank(F, guard=GUARD)
+    unc = rF.sum(1) - cF
+    near = near.any(1) | nearF.any(1) | rC[1] | nearCF
+    return (idle + obj, obj, idle, unc, rJ, F, rF), near
 
 
 def _unc(J, locked):
@@ -341,7 +360,8 @@ class ScreenResult:
     n_coordinates: np.ndarray
     actuated: np.ndarray  #: (B, m·KC) actuated columns
     primitives: np.ndarray  #: (B, n_primitives) first-order "meets"
-    #: (B,) the budget pick rests on a rank decided within ``GUARD`` of its tolerance
+    #: (B,) a rank the generic figures or the budget pick rest on lies within ``GUARD`` of
+    #: its tolerance (a walk that ended next to a singular locus): rounding could decide it
     ill_conditioned: np.ndarray | None = None
     #: the generic configuration: (B, m·KC) coordinate values (lengths in units of
     #: ``scale``), (B, 4, 4) object displacement (scaled), (B,) length scales
@@ -770,12 +790,13 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True, row
         theta = np.zeros((B, m * kc))
         g = np.broadcast_to(np.eye(4), (B, 4, 4)).copy()
         converged, J = np.ones(B, bool), J0.copy()
-    rC = _coupling_rank(J)
+    rC = _coupling_rank(J, guard=GUARD)
     if pol.policy == "budget":
-        act, ill, _ = _budget(J, ca.actuable[L], pol.max, rC)
+        act, ill, _ = _budget(J, ca.actuable[L], pol.max, rC[0])
     else:
         act, ill = ca.actuated[L], np.zeros(B, bool)
-    cfg, obj, idle, unc, _, F, rF = _dims(J, valid, act, rC)
+    (cfg, obj, idle, unc, _, F, rF), near = _dims_near(J, valid, act, rC)
+    ill = ill | near
     if perturb:
         rcfg, robj, ridle, runc, rJ0, F0, rF0 = _dims(J0, valid, act)
     else:
