@@ -127,15 +127,6 @@ def test_batch_rank_without_kernels(numpy_path):
     assert kernels.ranks(M, RANK_TOL) is None
 
 
-def _closure(J):
-    R, m, kc, _ = J.shape
-    A = np.zeros((R, 6 * m, m * kc + 6))
-    for i in range(m):
-        A[:, 6 * i : 6 * i + 6, i * kc : (i + 1) * kc] = np.swapaxes(J[:, i], -1, -2)
-        A[:, 6 * i : 6 * i + 6, m * kc :] = -np.eye(6)
-    return A
-
-
 @pytest.mark.parametrize("m,kc", [(1, 4), (2, 6), (3, 7)])
 def test_newton_step_is_the_pseudo_inverse_step_where_the_equations_are_consistent(m, kc):
     """On a residual in the range of the closure matrix -- dependent equations included --
@@ -146,7 +137,7 @@ def test_newton_step_is_the_pseudo_inverse_step_where_the_equations_are_consiste
     J[:, :, -1] = 0.0  # padding
     if m > 1:
         J[::3, 1] = J[::3, 0]  # two limbs alike: dependent closure equations
-    A = _closure(J)
+    A = screen._closure(J)
     r = (A @ rng.standard_normal((300, m * kc + 6, 1)))[..., 0]
     dx = kernels.newton_step(J, r)
     At = np.swapaxes(A, 1, 2)
