@@ -197,3 +197,23 @@ def test_drawings_are_of_the_final_top(tmp_path, monkeypatch):
     assert list(run.table["key"][:2]) == list(ref.table["key"][:2])
     for f in ("rank-0001.png", "rank-0002.png"):
         assert (tmp_path / "b" / "figures" / f).read_bytes() == (tmp_path / "ref" / "figures" / f).read_bytes()
+
+
+def test_a_checkpoint_of_another_screen_version_is_screened_afresh(tmp_path, monkeypatch):
+    """Rows screened by another version of the screen are never mixed into this one's table."""
+    import json
+
+    from handsearch.design import pipeline
+
+    out = tmp_path / "q"
+    pipeline.enumerate_space("search_spaces/quickstart.yaml", out=out, jobs=1, progress=False)
+    meta = out / "checkpoint" / "meta.json"
+    m = json.loads(meta.read_text())
+    assert m["screen"] == pipeline.SCREEN_VERSION
+    m["screen"] = pipeline.SCREEN_VERSION - 1
+    meta.write_text(json.dumps(m))
+    stale = out / "checkpoint" / "chunk-000000.parquet"
+    stale.write_bytes(b"not the rows of this screen")
+    run = pipeline.enumerate_space("search_spaces/quickstart.yaml", out=out, jobs=1, progress=False)
+    assert json.loads(meta.read_text())["screen"] == pipeline.SCREEN_VERSION
+    assert len(run.table) > 0

@@ -63,7 +63,7 @@ from handsearch.design.finite import finite_refuted
 from handsearch.design.local import LOCAL_SHARE, LOCAL_START, neighbours
 from handsearch.design.params import Layout, Plan, layout_catalog, search_plan, suggest_layout
 from handsearch.design.samplers import SAMPLERS, FitCache, make_sampler
-from handsearch.design.screen import screen
+from handsearch.design.screen import SCREEN_VERSION, screen
 from handsearch.design.space import Space, load_space
 from handsearch.design.storage import (
     DRAWN_ATTR,
@@ -307,7 +307,8 @@ def judge_top(space: Space, rows: dict[str, dict], designs: dict[str, tuple], ev
 # ------------------------------------------------------------------------- the study
 def _config(space: Space, seed: int, sampler: str, batch: int, top: int, local: bool = True) -> dict:
     return {"space_sha256": space.digest, "seed": seed, "sampler": sampler, "batch": batch, "top": top,
-            "objectives": objective_names(space), "directions": _directions(space), "local": local}
+            "objectives": objective_names(space), "directions": _directions(space), "local": local,
+            "screen": SCREEN_VERSION}
 
 
 def _open_study(st: Store, name: str, space: Space, text: str, config: dict, toml: bool) -> optuna.Study:

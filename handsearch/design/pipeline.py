@@ -55,7 +55,7 @@ import pandas as pd
 from handsearch.core.files import atomic_parquet, atomic_write, ensure_dir
 from handsearch.design import generate, score
 from handsearch.design.finite import finite_refuted
-from handsearch.design.screen import screen
+from handsearch.design.screen import SCREEN_VERSION, screen
 from handsearch.design.space import Space, load_space
 from handsearch.errors import LayoutTimeout
 from handsearch.model.spec import HandSpec
@@ -232,7 +232,8 @@ def _prepare_checkpoint(ck: Path, meta: dict) -> None:
             old = None
         if old == meta:
             return
-        log.warning("checkpoint in %s is from another run (space, seed, chunking or limit differ): starting afresh", ck)
+        log.warning("checkpoint in %s is from another run (space, seed, chunking, limit or screen version differ): "
+                    "starting afresh", ck)
         shutil.rmtree(ck)
     ck.mkdir(parents=True, exist_ok=True)
     atomic_write(mpath, json.dumps(meta, indent=2, sort_keys=True))
@@ -560,7 +561,8 @@ def enumerate_space(
     ck = out / "checkpoint"
     cat = generate.catalog(space)
     tasks, total = _tasks(cat, seed, chunk_size, limit)
-    meta = {"space": space.digest, "seed": seed, "chunk_size": chunk_size, "limit": limit, "tasks": len(tasks)}
+    meta = {"space": space.digest, "seed": seed, "chunk_size": chunk_size, "limit": limit, "tasks": len(tasks),
+            "screen": SCREEN_VERSION}
     _prepare_checkpoint(ck, meta)
     t_cat = time.perf_counter() - t0
 

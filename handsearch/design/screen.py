@@ -74,6 +74,7 @@ from handsearch.design.library import probe_hand
 from handsearch.model.spec import ACTUABLE_TYPES, Contact, Joint, JointType
 
 __all__ = [
+    "SCREEN_VERSION",
     "ChoiceArrays",
     "ScreenResult",
     "choice_arrays",
@@ -86,6 +87,10 @@ WALK = SCREEN_WALK.steps  #: tangent steps per generic sample (the judge walks m
 EXTRA = SCREEN_WALK.extra  #: further steps at most, for rows whose walk ended on a singular locus
 NEWTON_ITERS = 12
 SHRINK = 6  #: step halvings tried when Newton fails
+#: bumped by every change that moves screen figures (2: Newton steps by pivoted Cholesky,
+#: walk directions by projection): an enumerate checkpoint or a search study screened by
+#: another version is not resumed with this one (its rows would be mixed with other figures)
+SCREEN_VERSION = 2
 
 
 # ----------------------------------------------------------------------------- arrays
