@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import logging
 import os
+from typing import NamedTuple
 
 import numpy as np
 
@@ -228,11 +229,22 @@ _KERNELS = None  # (limbs, residual, exp6_left) once built
 _STATUS: str | None = None
 
 
-def _build():
-    """The numba kernels ``(limbs, (rel, log6), exp6_left)`` (compiled on first import)."""
+class _Kernels(NamedTuple):
+    limbs: object
+    residual: tuple  #: (rel, log6)
+    exp6_left: object
+    qr_ranks: object
+    newton_step: object
+    kernel_projection: object
+    row_basis: object
+
+
+def _build() -> _Kernels:
+    """The numba kernels (compiled on first import of :mod:`handsearch.core._compiled`)."""
     from handsearch.core import _compiled as c
 
-    return c.limbs, (c.rel, c.log6), c.exp6_left, c.qr_ranks, c.newton_step, c.kernel_projection, c.row_basis
+    return _Kernels(c.limbs, (c.rel, c.log6), c.exp6_left, c.qr_ranks, c.newton_step, c.kernel_projection,
+                    c.row_basis)
 
 
 def _exp_terms(xi: np.ndarray):
@@ -262,12 +274,12 @@ def _exp6_left_compiled(k, xi, g):
 
 def _probe(kernels) -> bool:
     """Both paths on a seeded random batch (angles from 1e-5 to 2 rad, every branch)."""
-    k_limbs, k_residual, k_exp6_left, _, k_step, k_proj, k_rows = kernels
+    k = kernels
     rng = np.random.default_rng(20261215)
     tw = rng.standard_normal((64, 3, 5, 6))
     tw[:, :, 1, :3] = 0.0  # a prismatic column
     theta = rng.standard_normal((64, 3, 5)) * np.logspace(-5, 0.3, 64)[:, None, None]
-    J, gl = _limbs_compiled(k_limbs, tw, theta)
+    J, gl = _limbs_compiled(k.limbs, tw, theta)
     J0, gl0 = limbs_numpy(tw, theta)
     g = exp6_batch(rng.standard_normal((64, 6)) * np.logspace(-5, 0, 64)[:, None])
     xi = rng.standard_normal((64, 6)) * np.logspace(-6, 0.2, 64)[:, None]
@@ -275,17 +287,17 @@ def _probe(kernels) -> bool:
     Js[::5, 1] = Js[::5, 0]  # dependent closure equations
     rs = rng.standard_normal((64, 12)) * np.logspace(-9, 0, 64)[:, None]
     return bool(np.array_equal(J, J0) and np.array_equal(gl, gl0)
-                and np.array_equal(k_step(Js, rs, STEP_RCOND), newton_step_numpy(Js, rs))
-                and np.array_equal(k_proj(Js[:, 0].copy(), rs[:, :6].copy(), 1e-7),
+                and np.array_equal(k.newton_step(Js, rs, STEP_RCOND), newton_step_numpy(Js, rs))
+                and np.array_equal(k.kernel_projection(Js[:, 0].copy(), rs[:, :6].copy(), 1e-7),
                                    kernel_projection_numpy(Js[:, 0], rs[:, :6], 1e-7))
-                and all(np.array_equal(x, y) for x, y in zip(k_rows(Js[:, 0].copy(), 1e-7),
+                and all(np.array_equal(x, y) for x, y in zip(k.row_basis(Js[:, 0].copy(), 1e-7),
                                                              row_basis_numpy(Js[:, 0], 1e-7)))
-                and np.array_equal(_residual_compiled(k_residual, gl, g), residual_numpy(gl, g))
-                and np.array_equal(_exp6_left_compiled(k_exp6_left, xi, g), exp6_left_numpy(xi, g)))
+                and np.array_equal(_residual_compiled(k.residual, gl, g), residual_numpy(gl, g))
+                and np.array_equal(_exp6_left_compiled(k.exp6_left, xi, g), exp6_left_numpy(xi, g)))
 
 
 def compiled():
-    """The compiled kernels ``(limbs, residual, exp6_left)``, or ``None`` where they would not
+    """The compiled kernels (a :class:`_Kernels`), or ``None`` where they would not
     give numpy's floats bit for bit (see :func:`status`)."""
     global _KERNELS, _STATUS
     if _STATUS is None:
@@ -325,7 +337,7 @@ def limbs(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     k = compiled()
     if k is None or tw.shape[2] == 0:
         return limbs_numpy(tw, theta)
-    return _limbs_compiled(k[0], _c(tw), _c(theta))
+    return _limbs_compiled(k.limbs, _c(tw), _c(theta))
 
 
 def residual(gl: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -333,7 +345,7 @@ def residual(gl: np.ndarray, g: np.ndarray) -> np.ndarray:
     k = compiled()
     if k is None:
         return residual_numpy(gl, g)
-    return _residual_compiled(k[1], _c(gl), _c(g))
+    return _residual_compiled(k.residual, _c(gl), _c(g))
 
 
 def exp6_left(xi: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -341,7 +353,7 @@ def exp6_left(xi: np.ndarray, g: np.ndarray) -> np.ndarray:
     k = compiled()
     if k is None:
         return exp6_left_numpy(xi, g)
-    return _exp6_left_compiled(k[2], _c(xi), _c(g))
+    return _exp6_left_compiled(k.exp6_left, _c(xi), _c(g))
 
 
 def ranks(M: np.ndarray, rank_tol: float, guard: float = 1e3):
@@ -357,7 +369,7 @@ def ranks(M: np.ndarray, rank_tol: float, guard: float = 1e3):
     out = np.empty(len(M), np.int64)
     sure = np.empty(len(M), np.bool_)
     clear = np.empty(len(M), np.bool_)
-    k[3](M, rank_tol, guard, out, sure, clear)
+    k.qr_ranks(M, rank_tol, guard, out, sure, clear)
     return out, sure, clear
 
 
@@ -366,7 +378,7 @@ def newton_step(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     k = compiled()
     if k is None:
         return newton_step_numpy(J, r)
-    return k[4](_c(J), _c(r), STEP_RCOND)
+    return k.newton_step(_c(J), _c(r), STEP_RCOND)
 
 
 def kernel_projection(M: np.ndarray, z: np.ndarray, rank_tol: float) -> np.ndarray:
@@ -374,7 +386,7 @@ def kernel_projection(M: np.ndarray, z: np.ndarray, rank_tol: float) -> np.ndarr
     k = compiled()
     if k is None:
         return kernel_projection_numpy(M, z, rank_tol)
-    return k[5](_c(M), _c(z), rank_tol)
+    return k.kernel_projection(_c(M), _c(z), rank_tol)
 
 
 def row_basis(M: np.ndarray, rank_tol: float) -> tuple[np.ndarray, np.ndarray]:
@@ -382,4 +394,4 @@ def row_basis(M: np.ndarray, rank_tol: float) -> tuple[np.ndarray, np.ndarray]:
     k = compiled()
     if k is None:
         return row_basis_numpy(M, rank_tol)
-    return k[6](_c(M), rank_tol)
+    return k.row_basis(_c(M), rank_tol)

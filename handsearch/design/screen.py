@@ -274,33 +274,26 @@ def _coupling_rank(J: np.ndarray, extra: np.ndarray | None = None, guard: float 
     return linalg.batch_rank(_coupling(blocks), guard)
 
 
-def _dims(J, valid, locked, rC=None):
-    """(config, object, idle, uncontrollable) DOF and the limb ranks, from stacked Jacobians
-    (``rC``: :func:`_coupling_rank` of ``J`` when already known)."""
-    rJ = linalg.batch_rank(np.swapaxes(J, -1, -2))
-    obj = rJ.sum(1) - (_coupling_rank(J) if rC is None else rC)
+def _dims(J, valid, locked, rC=None, guard=None):
+    """(config, object, idle, uncontrollable) DOF, the limb ranks, the locked Jacobians and
+    their ranks, from stacked Jacobians.  With ``guard`` also ``near``: the rows where one of
+    these rank decisions (limbs, their coupling, both with the actuated columns locked) lies
+    within ``guard`` of its tolerance.  ``rC``: what :func:`_coupling_rank` of ``J`` (with
+    the same ``guard``) gives, when already known."""
+
+    def pair(x):  # (ranks, near) with or without a guard
+        return x if guard is not None else (x, np.zeros(x.shape, bool))
+
+    rJ, nJ = pair(linalg.batch_rank(np.swapaxes(J, -1, -2), guard))
+    cJ, nC = pair(_coupling_rank(J, guard=guard) if rC is None else rC)
+    obj = rJ.sum(1) - cJ
     n = valid.sum((1, 2))
     idle = n - rJ.sum(1)
     F = J * (~locked)[..., None]
-    rF = linalg.batch_rank(np.swapaxes(F, -1, -2))
-    unc = _intersection(F, rF)
-    return idle + obj, obj, idle, unc, rJ, F, rF
-
-
-def _dims_near(J, valid, locked, rC):
-    """:func:`_dims` at the generic configuration, plus the rows where one of its rank
-    decisions (limbs, their coupling, both with the actuated columns locked) lies within
-    ``GUARD`` of its tolerance (``rC``: ``(ρ, near)`` of the coupling of ``J``)."""
-    rJ, near = linalg.batch_rank(np.swapaxes(J, -1, -2), GUARD)
-    obj = rJ.sum(1) - rC[0]
-    n = valid.sum((1, 2))
-    idle = n - rJ.sum(1)
-    F = J * (~locked)[..., None]
-    rF, nearF = linalg.batch_rank(np.swapaxes(F, -1, -2), GUARD)
-    cF, nearCF = _coupling_rank(F, guard=GUARD)
-    unc = rF.sum(1) - cF
-    near = near.any(1) | nearF.any(1) | rC[1] | nearCF
-    return (idle + obj, obj, idle, unc, rJ, F, rF), near
+    rF, nF = pair(linalg.batch_rank(np.swapaxes(F, -1, -2), guard))
+    cF, nCF = pair(_coupling_rank(F, guard=guard))
+    out = (idle + obj, obj, idle, rF.sum(1) - cF, rJ, F, rF)
+    return out if guard is None else (out, nJ.any(1) | nC | nF.any(1) | nCF)
 
 
 def _unc(J, locked):
@@ -322,7 +315,7 @@ def _irregular(tw, theta, g, J, valid, z, m, kc) -> np.ndarray:
     B = len(theta)
     # both senses in one projection (rows are projected independently)
     th1 = np.concatenate([theta + 1.0 * d[:, : m * kc], theta + -1.0 * d[:, : m * kc]])
-    g1 = np.concatenate([kernels.exp6_left(1.0 * d[:, m * kc :], g), kernels.exp6_left(-1.0 * d[:, m * kc :], g)])
+    g1 = kernels.exp6_left(np.concatenate([1.0 * d[:, m * kc :], -1.0 * d[:, m * kc :]]), np.concatenate([g, g]))
     th2, _, res, _, _ = _project(np.concatenate([tw, tw]), th1, g1)
     moved = np.linalg.norm(th2 - th1, axis=1)
     bad = (moved > REG_RATIO * REG_STEP) | ~(res < 1e3 * NEWTON_TOL)
@@ -800,7 +793,7 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True, row
         act, ill, _ = _budget(J, ca.actuable[L], pol.max, rC[0])
     else:
         act, ill = ca.actuated[L], np.zeros(B, bool)
-    (cfg, obj, idle, unc, _, F, rF), near = _dims_near(J, valid, act, rC)
+    (cfg, obj, idle, unc, _, F, rF), near = _dims(J, valid, act, rC, GUARD)
     ill = ill | near
     if perturb:
         rcfg, robj, ridle, runc, rJ0, F0, rF0 = _dims(J0, valid, act)
