@@ -173,3 +173,67 @@ def test_row_basis_spans_the_rows():
     assert np.abs(M - M @ np.swapaxes(Q, 1, 2) @ Q).max() < 1e-10
     Qn, rn = kernels.row_basis_numpy(M, RANK_TOL)
     assert np.array_equal(Q, Qn) and np.array_equal(rank, rn)
+
+
+@needs_kernels
+@pytest.mark.parametrize("space", ["search_spaces/two_finger.yaml", "search_spaces/three_finger.yaml"])
+def test_fused_projection_gives_the_numpy_loops_floats(space):
+    """The Newton projection in compiled stages (numpy's transcendental functions between
+    them) against the numpy loop, on real twists from points where some rows converge at
+    once, some late and some never (the last iteration's step, rows that stop stepping)."""
+    cat, groups = _screens(space, 300)
+    L = max(groups, key=len)
+    ca = screen.choice_arrays(cat)
+    tw, _, _ = screen.scaled_twists(cat, ca, L)
+    B, m, kc, _ = tw.shape
+    rng = np.random.default_rng(11)
+    theta = rng.standard_normal((B, m * kc)) * np.logspace(-6, 0, B)[:, None]
+    g = kernels.exp6_left_numpy(rng.standard_normal((B, 6)) * np.logspace(-7, -1, B)[:, None],
+                                np.broadcast_to(np.eye(4), (B, 4, 4)).copy())
+    mixed = False
+    for iters in (1, 2, 3, 12):
+        fast = kernels.project(tw, theta, g, iters, 1e-12)
+        slow = kernels.project_numpy(tw, theta, g, iters, 1e-12)
+        for a, b in zip(fast, slow):
+            assert np.array_equal(a, b)
+        mixed |= bool(fast[4].any() and not fast[4].all())  # some rows stopped, others still stepping
+    assert mixed
+
+
+@pytest.mark.parametrize("m,extra", [(1, 3), (2, None), (2, 6), (3, None), (3, 2)])
+def test_coupling_its_ranks_and_kernel_one_matrix_at_a_time(m, extra):
+    """Built a matrix at a time, the coupling, its ranks (with the near-tolerance guard)
+    and its kernel projections are those of the stacked coupling matrices."""
+    rng = np.random.default_rng(m)
+    J = rng.standard_normal((500, m, 4, 6))
+    J[::3, :, -1] = 0.0
+    if m > 1:
+        J[::4, 1, :2] = J[::4, 0, :2]  # limbs sharing directions
+    J[::7] *= 1e-8  # ranks near the tolerance
+    ext = None if extra is None else rng.standard_normal((500, 6, extra))
+    M = kernels.coupling_numpy(J, ext)
+    assert np.array_equal(kernels.coupling(J, ext), M)
+    r, near = linalg.coupling_rank(J, ext, 1e3)
+    r0, near0 = linalg.batch_rank(M, 1e3)
+    assert np.array_equal(r, r0) and np.array_equal(near, near0)
+    assert np.array_equal(linalg.coupling_rank(J, ext), linalg._svd_rank(M))
+    if extra is None:
+        z = rng.standard_normal((500, m * 4))
+        assert np.array_equal(kernels.coupling_kernel_projection(J, z, RANK_TOL),
+                              kernels.kernel_projection_numpy(M, z, RANK_TOL))
+
+
+def test_coupling_rank_without_kernels(numpy_path):
+    rng = np.random.default_rng(4)
+    J = rng.standard_normal((50, 2, 3, 6))
+    J[::2, 1] = J[::2, 0]
+    assert np.array_equal(linalg.coupling_rank(J), linalg._svd_rank(kernels.coupling_numpy(J)))
+
+
+def test_max_distance():
+    rng = np.random.default_rng(5)
+    P = rng.standard_normal((400, 9, 3)) * np.exp(rng.uniform(-6, 6, (400, 1, 1)))
+    P[3, 2, 1] = np.nan
+    d = kernels.max_distance(P)
+    assert np.array_equal(d, kernels.max_distance_numpy(P), equal_nan=True)
+    assert np.isnan(d[3]) and np.allclose(d[0], max(np.linalg.norm(a - b) for a in P[0] for b in P[0]))

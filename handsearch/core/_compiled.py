@@ -3,6 +3,11 @@
 Each performs numpy's operations in numpy's order, the 3×3 and 4×4 products in the order
 this machine's BLAS sums them; :mod:`handsearch.core.kernels` checks that before it uses
 them.  Compiled once and cached beside this file (``__pycache__``).
+
+The helpers of the row loops are inlined (``inline``): called, each passes its arrays as
+reference-counted structures, which took about half the time of the forward kinematics.
+``error_model="numpy"``: a division by zero gives IEEE's inf or NaN, as numpy does, instead
+of a check before every division.
 """
 
 import numba as nb
@@ -24,10 +29,11 @@ def fma(typingctx, a, b, c):  # one rounding, as BLAS's fused multiply-add
     return sig, codegen
 
 
-jit = nb.njit(cache=True, nogil=True)
+jit = nb.njit(cache=True, nogil=True, error_model="numpy")
+inline = nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")  # helpers of the row loops
 
 
-@jit
+@inline
 def mm4(A, B, C):  # C = A @ B (4×4): BLAS sums k = 0..3 in one FMA chain
     for i in range(4):
         for j in range(4):
@@ -37,7 +43,7 @@ def mm4(A, B, C):  # C = A @ B (4×4): BLAS sums k = 0..3 in one FMA chain
             C[i, j] = fma(A[i, 3], B[3, j], s)
 
 
-@jit
+@inline
 def mm3(A, B, C):  # C = A @ B (3×3)
     for i in range(3):
         for j in range(3):
@@ -46,12 +52,12 @@ def mm3(A, B, C):  # C = A @ B (3×3)
             C[i, j] = fma(A[i, 2], B[2, j], s)
 
 
-@jit
+@inline
 def mv3(A, x0, x1, x2, i):  # (A @ x)[i], A row-major: BLAS's order 1, 0, 2
     return fma(A[i, 2], x2, fma(A[i, 0], x0, A[i, 1] * x1))
 
 
-@jit
+@inline
 def hat(w0, w1, w2, W):
     W[0, 0] = 0.0
     W[0, 1] = -w2
@@ -64,7 +70,7 @@ def hat(w0, w1, w2, W):
     W[2, 2] = 0.0
 
 
-@jit
+@inline
 def exp6(x, th, st, ct, t3, g, W, W2, V):
     # batched.exp6_batch of one twist x; |ω| and its sin, cos and cube come from numpy
     t2 = th * th
@@ -91,40 +97,70 @@ def exp6(x, th, st, ct, t3, g, W, W2, V):
     g[3, 3] = 1.0
 
 
+@inline
+def _limb_row(tw, xi, th, st, ct, t3, J, gl, G, G2, E, W, W2, V):
+    """One layout of ``limbs``: ``J`` ``(m, KC, 6)`` and ``gl`` ``(m, 4, 4)``."""
+    m, kc = tw.shape[0], tw.shape[1]
+    for i in range(m):
+        for r in range(4):
+            for c in range(4):
+                G[r, c] = 1.0 if r == c else 0.0
+        for j in range(kc):
+            x = tw[i, j]
+            # Ad(G) ξ: rotate both parts, then add p × w (batched.adjoint_apply_batch)
+            w0 = mv3(G, x[0], x[1], x[2], 0)
+            w1 = mv3(G, x[0], x[1], x[2], 1)
+            w2 = mv3(G, x[0], x[1], x[2], 2)
+            p0, p1, p2 = G[0, 3], G[1, 3], G[2, 3]
+            J[i, j, 0] = w0
+            J[i, j, 1] = w1
+            J[i, j, 2] = w2
+            J[i, j, 3] = mv3(G, x[3], x[4], x[5], 0) + (p1 * w2 - p2 * w1)
+            J[i, j, 4] = mv3(G, x[3], x[4], x[5], 1) + (p2 * w0 - p0 * w2)
+            J[i, j, 5] = mv3(G, x[3], x[4], x[5], 2) + (p0 * w1 - p1 * w0)
+            exp6(xi[i, j], th[i, j], st[i, j], ct[i, j], t3[i, j], E, W, W2, V)
+            mm4(G, E, G2)
+            G, G2 = G2, G
+        for r in range(4):
+            for c in range(4):
+                gl[i, r, c] = G[r, c]
+
+
+@inline
+def _work():  # scratch matrices of the row kernels
+    return np.empty((4, 4)), np.empty((4, 4)), np.empty((4, 4)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+
+
 @jit
 def limbs(tw, xi, th, st, ct, t3):
     B, m, kc = tw.shape[0], tw.shape[1], tw.shape[2]
     J = np.empty((B, m, kc, 6))
     gl = np.empty((B, m, 4, 4))
-    G = np.empty((4, 4))
-    G2 = np.empty((4, 4))
-    E = np.empty((4, 4))
-    W = np.empty((3, 3))
-    W2 = np.empty((3, 3))
-    V = np.empty((3, 3))
+    G, G2, E, W, W2, V = _work()
     for b in range(B):
-        for i in range(m):
-            for r in range(4):
-                for c in range(4):
-                    G[r, c] = 1.0 if r == c else 0.0
-            for j in range(kc):
-                x = tw[b, i, j]
-                # Ad(G) ξ: rotate both parts, then add p × w (batched.adjoint_apply_batch)
-                w0 = mv3(G, x[0], x[1], x[2], 0)
-                w1 = mv3(G, x[0], x[1], x[2], 1)
-                w2 = mv3(G, x[0], x[1], x[2], 2)
-                p0, p1, p2 = G[0, 3], G[1, 3], G[2, 3]
-                J[b, i, j, 0] = w0
-                J[b, i, j, 1] = w1
-                J[b, i, j, 2] = w2
-                J[b, i, j, 3] = mv3(G, x[3], x[4], x[5], 0) + (p1 * w2 - p2 * w1)
-                J[b, i, j, 4] = mv3(G, x[3], x[4], x[5], 1) + (p2 * w0 - p0 * w2)
-                J[b, i, j, 5] = mv3(G, x[3], x[4], x[5], 2) + (p0 * w1 - p1 * w0)
-                exp6(xi[b, i, j], th[b, i, j], st[b, i, j], ct[b, i, j], t3[b, i, j], E, W, W2, V)
-                mm4(G, E, G2)
-                G[:, :] = G2
-            gl[b, i] = G
+        _limb_row(tw[b], xi[b], th[b], st[b], ct[b], t3[b], J[b], gl[b], G, G2, E, W, W2, V)
     return J, gl
+
+
+@inline
+def _rel_row(gl, g, P, vee, cth, gi):
+    """One layout of ``rel``: ``gᵢ g⁻¹`` into ``P`` ``(m, 4, 4)``, ``vee`` ``(m, 3)``, ``cth`` ``(m,)``."""
+    # g⁻¹ (batched.inv_batch: Rᵀ, −Rᵀp; the transposed product sums in index order)
+    for r in range(3):
+        for c in range(3):
+            gi[r, c] = g[c, r]
+        s = g[0, r] * g[0, 3]
+        s = fma(g[1, r], g[1, 3], s)
+        gi[r, 3] = -fma(g[2, r], g[2, 3], s)
+        gi[3, r] = 0.0
+    gi[3, 3] = 1.0
+    for i in range(gl.shape[0]):
+        R = P[i]
+        mm4(gl[i], gi, R)
+        vee[i, 0] = 0.5 * (R[2, 1] - R[1, 2])
+        vee[i, 1] = 0.5 * (R[0, 2] - R[2, 0])
+        vee[i, 2] = 0.5 * (R[1, 0] - R[0, 1])
+        cth[i] = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
 
 
 @jit
@@ -135,23 +171,36 @@ def rel(gl, g):  # gᵢ g⁻¹ per limb, and log6's start: the rotation's axis v
     cth = np.empty((B, m))
     gi = np.empty((4, 4))
     for b in range(B):
-        # g⁻¹ (batched.inv_batch: Rᵀ, −Rᵀp; the transposed product sums in index order)
+        _rel_row(gl[b], g[b], P[b], vee[b], cth[b], gi)
+    return P, vee, cth
+
+
+@inline
+def _log6_row(P, vee, th, sn, tn, out, W, W2):
+    """One layout of ``log6``: ``out`` ``(6m,)``."""
+    for i in range(P.shape[0]):
+        t = th[i]
+        t2 = t * t
+        if t < 1e-3:
+            f = 1 + t2 / 6 + 7 * t2 * t2 / 360
+            k = 1 / 12 + t2 / 720
+        else:
+            f = t / sn[i]
+            k = (1 - (t / 2) / tn[i]) / t2
+        w0, w1, w2 = f * vee[i, 0], f * vee[i, 1], f * vee[i, 2]
+        hat(w0, w1, w2, W)
+        mm3(W, W, W2)
         for r in range(3):
             for c in range(3):
-                gi[r, c] = g[b, c, r]
-            s = g[b, 0, r] * g[b, 0, 3]
-            s = fma(g[b, 1, r], g[b, 1, 3], s)
-            gi[r, 3] = -fma(g[b, 2, r], g[b, 2, 3], s)
-            gi[3, r] = 0.0
-        gi[3, 3] = 1.0
-        for i in range(m):
-            R = P[b, i]
-            mm4(gl[b, i], gi, R)
-            vee[b, i, 0] = 0.5 * (R[2, 1] - R[1, 2])
-            vee[b, i, 1] = 0.5 * (R[0, 2] - R[2, 0])
-            vee[b, i, 2] = 0.5 * (R[1, 0] - R[0, 1])
-            cth[b, i] = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
-    return P, vee, cth
+                e = 1.0 if r == c else 0.0
+                W2[r, c] = e - 0.5 * W[r, c] + k * W2[r, c]
+        o = 6 * i
+        out[o] = w0
+        out[o + 1] = w1
+        out[o + 2] = w2
+        R = P[i]
+        for r in range(3):
+            out[o + 3 + r] = mv3(W2, R[0, 3], R[1, 3], R[2, 3], r)
 
 
 @jit
@@ -161,29 +210,7 @@ def log6(P, vee, th, sn, tn):  # the rest of batched.log6_batch; atan2, sin, tan
     W = np.empty((3, 3))
     W2 = np.empty((3, 3))
     for b in range(B):
-        for i in range(m):
-            t = th[b, i]
-            t2 = t * t
-            if t < 1e-3:
-                f = 1 + t2 / 6 + 7 * t2 * t2 / 360
-                k = 1 / 12 + t2 / 720
-            else:
-                f = t / sn[b, i]
-                k = (1 - (t / 2) / tn[b, i]) / t2
-            w0, w1, w2 = f * vee[b, i, 0], f * vee[b, i, 1], f * vee[b, i, 2]
-            hat(w0, w1, w2, W)
-            mm3(W, W, W2)
-            for r in range(3):
-                for c in range(3):
-                    e = 1.0 if r == c else 0.0
-                    W2[r, c] = e - 0.5 * W[r, c] + k * W2[r, c]
-            o = 6 * i
-            out[b, o] = w0
-            out[b, o + 1] = w1
-            out[b, o + 2] = w2
-            R = P[b, i]
-            for r in range(3):
-                out[b, o + 3 + r] = mv3(W2, R[0, 3], R[1, 3], R[2, 3], r)
+        _log6_row(P[b], vee[b], th[b], sn[b], tn[b], out[b], W, W2)
     return out
 
 
@@ -201,7 +228,91 @@ def exp6_left(xi, th, st, ct, t3, g):
     return out
 
 
-@nb.njit(cache=True, nogil=True)
+@inline
+def _qr_one(Mb, rank_tol, guard, A, nrm, Rinv):
+    """``(rank, sure, clear)`` of one matrix ``Mb`` ``(r, c)`` (see :func:`qr_ranks`);
+    ``A`` ``(c, r)``, ``nrm`` ``(c,)`` and ``Rinv`` are scratch."""
+    r, c = Mb.shape
+    fro2 = 0.0
+    for i in range(r):
+        for j in range(c):
+            A[j, i] = Mb[i, j]
+            fro2 += A[j, i] * A[j, i]
+    fro = np.sqrt(fro2)
+    slack = 1e-12 * fro + 1e-300  # rounding in the factorization, with room to spare
+    kmax = min(r, c)
+    k = 0
+    big = 0.0
+    rest = 0.0
+    while k < kmax:
+        # the remaining columns' norms; pick the largest
+        best, p, rest2 = -1.0, k, 0.0
+        for j in range(k, c):
+            s = 0.0
+            for i in range(k, r):
+                s += A[j, i] * A[j, i]
+            nrm[j] = s
+            rest2 += s
+            if s > best:
+                best, p = s, j
+        if k == 0:
+            big = np.sqrt(best)
+        tol_lo = rank_tol * max(1.0, big)
+        if np.sqrt(rest2) + slack < 0.5 * tol_lo:
+            rest = np.sqrt(rest2) + slack
+            break  # ‖R₂₂‖_F well below any tolerance the SVD could use: rank k
+        if p != k:
+            for i in range(r):
+                A[k, i], A[p, i] = A[p, i], A[k, i]
+        # Householder reflection of column k below the diagonal
+        alpha = np.sqrt(best)
+        if A[k, k] > 0:
+            alpha = -alpha
+        v0 = A[k, k] - alpha
+        vn2 = v0 * v0
+        for i in range(k + 1, r):
+            vn2 += A[k, i] * A[k, i]
+        if vn2 > 0.0:
+            for j in range(k + 1, c):
+                s = v0 * A[j, k]
+                for i in range(k + 1, r):
+                    s += A[k, i] * A[j, i]
+                f = 2.0 * s / vn2
+                A[j, k] -= f * v0
+                for i in range(k + 1, r):
+                    A[j, i] -= f * A[k, i]
+        A[k, k] = alpha
+        for i in range(k + 1, r):
+            A[k, i] = 0.0
+        k += 1
+    # σ_k ≥ 1/‖R₁₁⁻¹‖_F, against the largest tolerance the SVD could use
+    tol_hi = rank_tol * max(1.0, fro)
+    ok = True
+    lower = np.inf
+    if k > 0:
+        inv2 = 0.0
+        for j in range(k):
+            for i in range(k):
+                Rinv[i, j] = 0.0
+        for j in range(k):  # column j of R₁₁⁻¹ by back substitution
+            for i in range(j, -1, -1):
+                s = 1.0 if i == j else 0.0
+                for q in range(i + 1, j + 1):
+                    s -= A[q, i] * Rinv[q, j]
+                if A[i, i] == 0.0:
+                    ok = False
+                    break
+                Rinv[i, j] = s / A[i, i]
+                inv2 += Rinv[i, j] * Rinv[i, j]
+            if not ok:
+                break
+        if ok:
+            lower = 1.0 / np.sqrt(inv2) - slack
+            ok = lower > 2.0 * tol_hi
+    return k, ok, ok and rest * guard < tol_lo and lower > guard * tol_hi
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def qr_ranks(M, rank_tol, guard, out, sure, clear):
     """Ranks of stacked matrices ``M`` ``(B, r, c)`` by Householder QR with column pivoting,
     each with a proof that the SVD rule (singular values above ``rank_tol · max(1, σ₁)``)
@@ -211,171 +322,139 @@ def qr_ranks(M, rank_tol, guard, out, sure, clear):
     asks the SVD there); ``clear[b]`` where they put every singular value more than
     ``guard`` times away from the tolerance."""
     B, r, c = M.shape
-    A = np.empty((r, c))
+    A = np.empty((c, r))  # transposed: A[j, i] is entry (i, j), so columns are contiguous
     nrm = np.empty(c)
     Rinv = np.empty((min(r, c), min(r, c)))
     for b in range(B):
-        fro2 = 0.0
-        for i in range(r):
-            for j in range(c):
-                A[i, j] = M[b, i, j]
-                fro2 += A[i, j] * A[i, j]
-        fro = np.sqrt(fro2)
-        slack = 1e-12 * fro + 1e-300  # rounding in the factorization, with room to spare
-        kmax = min(r, c)
-        k = 0
-        big = 0.0
-        rest = 0.0
-        while k < kmax:
-            # the remaining columns' norms; pick the largest
-            best, p, rest2 = -1.0, k, 0.0
-            for j in range(k, c):
-                s = 0.0
-                for i in range(k, r):
-                    s += A[i, j] * A[i, j]
-                nrm[j] = s
-                rest2 += s
-                if s > best:
-                    best, p = s, j
-            if k == 0:
-                big = np.sqrt(best)
-            tol_lo = rank_tol * max(1.0, big)
-            if np.sqrt(rest2) + slack < 0.5 * tol_lo:
-                rest = np.sqrt(rest2) + slack
-                break  # ‖R₂₂‖_F well below any tolerance the SVD could use: rank k
-            if p != k:
-                for i in range(r):
-                    A[i, k], A[i, p] = A[i, p], A[i, k]
-            # Householder reflection of column k below the diagonal
-            alpha = np.sqrt(best)
-            if A[k, k] > 0:
-                alpha = -alpha
-            v0 = A[k, k] - alpha
-            vn2 = v0 * v0
-            for i in range(k + 1, r):
-                vn2 += A[i, k] * A[i, k]
-            if vn2 > 0.0:
-                for j in range(k + 1, c):
-                    s = v0 * A[k, j]
-                    for i in range(k + 1, r):
-                        s += A[i, k] * A[i, j]
-                    f = 2.0 * s / vn2
-                    A[k, j] -= f * v0
-                    for i in range(k + 1, r):
-                        A[i, j] -= f * A[i, k]
-            A[k, k] = alpha
-            for i in range(k + 1, r):
-                A[i, k] = 0.0
-            k += 1
-        out[b] = k
-        # σ_k ≥ 1/‖R₁₁⁻¹‖_F, against the largest tolerance the SVD could use
-        tol_hi = rank_tol * max(1.0, fro)
-        ok = True
-        lower = np.inf
-        if k > 0:
-            inv2 = 0.0
-            for j in range(k):
-                for i in range(k):
-                    Rinv[i, j] = 0.0
-            for j in range(k):  # column j of R₁₁⁻¹ by back substitution
-                for i in range(j, -1, -1):
-                    s = 1.0 if i == j else 0.0
-                    for q in range(i + 1, j + 1):
-                        s -= A[i, q] * Rinv[q, j]
-                    if A[i, i] == 0.0:
-                        ok = False
-                        break
-                    Rinv[i, j] = s / A[i, i]
-                    inv2 += Rinv[i, j] * Rinv[i, j]
-                if not ok:
-                    break
-            if ok:
-                lower = 1.0 / np.sqrt(inv2) - slack
-                ok = lower > 2.0 * tol_hi
-        sure[b] = ok
-        clear[b] = ok and rest * guard < tol_lo and lower > guard * tol_hi
+        out[b], sure[b], clear[b] = _qr_one(M[b], rank_tol, guard, A, nrm, Rinv)
 
 
-@nb.njit(cache=True, nogil=True)
-def newton_step(J, r, rcond):
-    """``kernels.newton_step_numpy``, row by row (the same operations in the same order)."""
-    R, m, kc = J.shape[0], J.shape[1], J.shape[2]
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def coupling_qr_ranks(J, extra, has_extra, rank_tol, guard, out, sure, clear):
+    """:func:`qr_ranks` of :func:`coupling` ``(J, extra, has_extra)``, each matrix built in
+    turn (not the whole stack)."""
+    B = J.shape[0]
+    Mb = _coupling_work(J, extra, has_extra)
+    r, c = Mb.shape
+    A = np.empty((c, r))
+    nrm = np.empty(c)
+    Rinv = np.empty((min(r, c), min(r, c)))
+    for b in range(B):
+        _coupling_row(J, extra, has_extra, b, Mb)
+        out[b], sure[b], clear[b] = _qr_one(Mb, rank_tol, guard, A, nrm, Rinv)
+
+
+@inline
+def _newton_one(Jb, rb, rcond, G, piv, y, out):
+    """One row of ``newton_step``: ``out`` ``(N,)`` from ``Jb`` ``(m, KC, 6)`` and ``rb`` ``(6m,)``.
+
+    ``A = [blockdiag(Jᵢᵀ) | −I …]`` is sparse: every sum of ``kernels.newton_step_numpy``
+    over a product with a zero factor of ``A`` is skipped here, and ``G = A Aᵀ`` (symmetric
+    in every step of the factorization) is kept in its lower triangle.  That gives its
+    floats: its sums start at +0 and add ±0 for those products, which leaves a sum unchanged
+    (or +0), and each entry of the triangle is computed as there."""
+    m, kc = Jb.shape[0], Jb.shape[1]
     n = m * kc
-    N = n + 6
     M = 6 * m
-    out = np.empty((R, N))
-    A = np.empty((M, N))
-    G = np.empty((M, M))
-    piv = np.empty(M, np.int64)
-    y = np.empty(M)
-    for b in range(R):
-        A[:, :] = 0.0
-        for i in range(m):
-            for j in range(kc):
-                for q in range(6):
-                    A[6 * i + q, i * kc + j] = J[b, i, j, q]
-            for q in range(6):
-                A[6 * i + q, n + q] = -1.0
-        for i in range(M):
-            for j in range(M):
+    # G = A Aᵀ: within a limb's block its columns, then 1 on the diagonal of every block
+    for bi in range(m):
+        for a in range(6):
+            i = 6 * bi + a
+            for bj in range(bi):
+                for c in range(6):
+                    G[i, 6 * bj + c] = 1.0 if a == c else 0.0
+            for c in range(a + 1):
                 s = 0.0
-                for k in range(N):
-                    s += A[i, k] * A[j, k]
-                G[i, j] = s
-            piv[i] = i
-        dmax = 0.0
-        for i in range(M):
-            dmax = max(dmax, G[i, i])
-        tol = rcond * dmax
-        k = 0
-        while k < M:  # Cholesky with diagonal pivoting, in place
-            p = k
-            best = G[k, k]
-            for i in range(k + 1, M):
-                if G[i, i] > best:
-                    best = G[i, i]
-                    p = i
-            if best <= tol:
-                break
-            if p != k:
-                for c in range(M):
-                    t = G[k, c]
-                    G[k, c] = G[p, c]
-                    G[p, c] = t
-                for c in range(M):
-                    t = G[c, k]
-                    G[c, k] = G[c, p]
-                    G[c, p] = t
-                t = piv[k]
-                piv[k] = piv[p]
-                piv[p] = t
-            d = np.sqrt(G[k, k])
-            G[k, k] = d
-            for i in range(k + 1, M):
-                G[i, k] = G[i, k] / d
-            for j in range(k + 1, M):
-                for i in range(k + 1, M):
-                    G[i, j] = G[i, j] - G[i, k] * G[j, k]
-            k += 1
-        for i in range(k):  # L y = r_p, then Lᵀ y = y
-            s = r[b, piv[i]]
-            for q in range(i):
-                s = s - G[i, q] * y[q]
-            y[i] = s / G[i, i]
-        for i in range(k - 1, -1, -1):
-            s = y[i]
-            for q in range(i + 1, k):
-                s = s - G[q, i] * y[q]
-            y[i] = s / G[i, i]
-        for c in range(N):
-            s = 0.0
-            for i in range(k):
-                s += A[piv[i], c] * y[i]
-            out[b, c] = -s
+                for k in range(kc):
+                    s += Jb[bi, k, a] * Jb[bi, k, c]
+                if a == c:
+                    s += 1.0
+                G[i, 6 * bi + c] = s
+    for i in range(M):
+        piv[i] = i
+    dmax = 0.0
+    for i in range(M):
+        dmax = max(dmax, G[i, i])
+    tol = rcond * dmax
+    k = 0
+    while k < M:  # Cholesky with diagonal pivoting, in place (lower triangle)
+        p = k
+        best = G[k, k]
+        for i in range(k + 1, M):
+            if G[i, i] > best:
+                best = G[i, i]
+                p = i
+        if best <= tol:
+            break
+        if p != k:  # the symmetric swap of k and p, in the lower triangle
+            t = G[k, k]
+            G[k, k] = G[p, p]
+            G[p, p] = t
+            for c in range(k):
+                t = G[k, c]
+                G[k, c] = G[p, c]
+                G[p, c] = t
+            for c in range(k + 1, p):
+                t = G[c, k]
+                G[c, k] = G[p, c]
+                G[p, c] = t
+            for c in range(p + 1, M):
+                t = G[c, k]
+                G[c, k] = G[c, p]
+                G[c, p] = t
+            t = piv[k]
+            piv[k] = piv[p]
+            piv[p] = t
+        d = np.sqrt(G[k, k])
+        G[k, k] = d
+        for i in range(k + 1, M):
+            G[i, k] = G[i, k] / d
+        for i in range(k + 1, M):
+            gi = G[i, k]
+            for j in range(k + 1, i + 1):
+                G[i, j] = G[i, j] - gi * G[j, k]
+        k += 1
+    for i in range(k):  # L y = r_p, then Lᵀ y = y
+        s = rb[piv[i]]
+        for q in range(i):
+            s = s - G[i, q] * y[q]
+        y[i] = s / G[i, i]
+    for i in range(k - 1, -1, -1):
+        s = y[i]
+        for q in range(i + 1, k):
+            s = s - G[q, i] * y[q]
+        y[i] = s / G[i, i]
+    # −A_pᵀ y: a limb's columns meet its block's rows; column n + q the rows ≡ q (mod 6)
+    for c in range(n + 6):
+        out[c] = 0.0
+    for i in range(k):
+        blk = piv[i] // 6
+        q = piv[i] - 6 * blk
+        yi = y[i]
+        for j in range(kc):
+            out[blk * kc + j] += Jb[blk, j, q] * yi
+        out[n + q] += -1.0 * yi
+    for c in range(n + 6):
+        out[c] = -out[c]
+
+
+@inline
+def _newton_work(m):
+    return np.empty((6 * m, 6 * m)), np.empty(6 * m, np.int64), np.empty(6 * m)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def newton_step(J, r, rcond):
+    """``kernels.newton_step_numpy``, row by row (the same floats; see :func:`_newton_one`)."""
+    R, m, kc = J.shape[0], J.shape[1], J.shape[2]
+    out = np.empty((R, m * kc + 6))
+    G, piv, y = _newton_work(m)
+    for b in range(R):
+        _newton_one(J[b], r[b], rcond, G, piv, y, out[b])
     return out
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _row_basis_one(Mb, rank_tol, W, Q, nrm, used):
     """Orthonormal rows ``Q[:k]`` spanning the rows of ``Mb``; returns ``k``."""
     q, n = Mb.shape
@@ -420,7 +499,7 @@ def _row_basis_one(Mb, rank_tol, W, Q, nrm, used):
     return k
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def row_basis(M, rank_tol):
     """``kernels.row_basis_numpy``, row by row (the same operations in the same order)."""
     R, q, n = M.shape
@@ -434,24 +513,214 @@ def row_basis(M, rank_tol):
     return Q, rank
 
 
-@nb.njit(cache=True, nogil=True)
+@inline
+def _basis_work(q, n):  # scratch of _row_basis_one
+    return np.empty((q, n)), np.empty((q, n)), np.empty(q), np.empty(q, np.bool_)
+
+
+@inline
+def _kernel_projection_one(Mb, z, rank_tol, W, Q, nrm, used, out):
+    """One row of :func:`kernel_projection`: ``out`` ``(n,)``."""
+    n = Mb.shape[1]
+    k = _row_basis_one(Mb, rank_tol, W, Q, nrm, used)
+    for j in range(n):
+        out[j] = z[j]
+    for _ in range(2):
+        for c in range(k):
+            s = 0.0
+            for j in range(n):
+                s += Q[c, j] * out[j]
+            for j in range(n):
+                out[j] = out[j] - s * Q[c, j]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def kernel_projection(M, z, rank_tol):
     """``kernels.kernel_projection_numpy``, row by row (the same operations in the same order)."""
     R, q, n = M.shape
     out = np.empty((R, n))
-    W = np.empty((q, n))
-    Q = np.empty((q, n))
-    nrm = np.empty(q)
-    used = np.empty(q, np.bool_)
+    W, Q, nrm, used = _basis_work(q, n)
     for b in range(R):
-        k = _row_basis_one(M[b], rank_tol, W, Q, nrm, used)
-        for j in range(n):
-            out[b, j] = z[b, j]
-        for _ in range(2):
-            for c in range(k):
-                s = 0.0
-                for j in range(n):
-                    s += Q[c, j] * out[b, j]
-                for j in range(n):
-                    out[b, j] = out[b, j] - s * Q[c, j]
+        _kernel_projection_one(M[b], z[b], rank_tol, W, Q, nrm, used, out[b])
     return out
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def coupling_kernel_projection(J, z, rank_tol):
+    """:func:`kernel_projection` of :func:`coupling` ``(J)``, each matrix built in turn."""
+    R = J.shape[0]
+    extra = np.empty((R, 6, 0))
+    Mb = _coupling_work(J, extra, False)
+    q, n = Mb.shape
+    out = np.empty((R, n))
+    W, Q, nrm, used = _basis_work(q, n)
+    for b in range(R):
+        _coupling_row(J, extra, False, b, Mb)
+        _kernel_projection_one(Mb, z[b], rank_tol, W, Q, nrm, used, out[b])
+    return out
+
+
+@inline
+def _coupling_work(J, extra, has_extra):  # one matrix of coupling()
+    m, kc = J.shape[1], J.shape[2]
+    nb = m + 1 if has_extra else m
+    return np.empty((6 * (nb - 1), m * kc + (extra.shape[2] if has_extra else 0)))
+
+
+@inline
+def _coupling_row(J, extra, has_extra, b, Mb):
+    """Row ``b`` of :func:`coupling` into ``Mb``."""
+    m, kc = J.shape[1], J.shape[2]
+    ke = extra.shape[2]
+    Mb[:, :] = 0.0
+    for i in range(1, Mb.shape[0] // 6 + 1):
+        o = 6 * (i - 1)
+        for q in range(6):
+            for j in range(kc):
+                Mb[o + q, j] = J[b, 0, j, q]
+            if i < m:
+                for j in range(kc):
+                    Mb[o + q, i * kc + j] = -J[b, i, j, q]
+            else:
+                for j in range(ke):
+                    Mb[o + q, m * kc + j] = -extra[b, q, j]
+
+
+@jit
+def coupling(J, extra, has_extra):
+    """``kernels.coupling_numpy`` of ``J`` ``(B, m, KC, 6)`` and, with ``has_extra``,
+    ``extra`` ``(B, 6, k)``."""
+    B = J.shape[0]
+    Mb = _coupling_work(J, extra, has_extra)
+    M = np.empty((B,) + Mb.shape)
+    for b in range(B):
+        _coupling_row(J, extra, has_extra, b, M[b])
+    return M
+
+
+@jit
+def max_distance(P):
+    """``kernels.max_distance_numpy``: each squared difference summed (x² + y²) + z², as
+    numpy's reduction; NaN wins the maximum, as there."""
+    B, p = P.shape[0], P.shape[1]
+    out = np.empty(B)
+    for b in range(B):
+        big = -np.inf
+        for i in range(p):
+            for j in range(p):
+                dx = P[b, i, 0] - P[b, j, 0]
+                dy = P[b, i, 1] - P[b, j, 1]
+                dz = P[b, i, 2] - P[b, j, 2]
+                d = np.sqrt((dx * dx + dy * dy) + dz * dz)
+                if np.isnan(d) or np.isnan(big):
+                    big = np.nan
+                else:
+                    big = max(big, d)
+        out[b] = big
+    return out
+
+
+# ------------------------------------------------- the Newton projection, fused per stage
+# ``kernels.project`` runs screen._project's loop as three compiled stages per iteration,
+# between which numpy evaluates the transcendental functions (sin, cos, power, arctan2,
+# tan: its vectorised versions round otherwise than the C library).  Every other operation
+# is the one the numpy path performs, in its order.
+
+
+@inline
+def norm3(a, b, c):  # numpy.linalg.norm of a 3-vector: (a² + b²) + c², then √
+    return np.sqrt((a * a + b * b) + c * c)
+
+
+@inline
+def _clamp(th):  # where(th < 1e-3, 1, th): the argument numpy's sin/cos/power get
+    return 1.0 if th < 1e-3 else th
+
+
+@jit
+def project_angles(tw, theta, rows, dx, TH, T):
+    """``θ[rows] += dx[:, :n]`` (when ``dx`` has rows), then ``|ω|`` of every joint's
+    exponential twist ``tw θ`` (``TH[:, :n]``) and of ``dx``'s rotation (``TH[:, n]``), and
+    the arguments ``T`` numpy's functions get for them."""
+    m, kc = tw.shape[1], tw.shape[2]
+    n = m * kc
+    step = dx.shape[0] > 0
+    for i in range(rows.shape[0]):
+        b = rows[i]
+        if step:
+            for j in range(n):
+                theta[b, j] = theta[b, j] + dx[i, j]
+        for l in range(m):
+            for j in range(kc):
+                x = theta[b, l * kc + j]
+                v = norm3(tw[b, l, j, 0] * x, tw[b, l, j, 1] * x, tw[b, l, j, 2] * x)
+                TH[i, l * kc + j] = v
+                T[i, l * kc + j] = _clamp(v)
+        v = norm3(dx[i, n], dx[i, n + 1], dx[i, n + 2]) if step else 0.0
+        TH[i, n] = v
+        T[i, n] = _clamp(v)
+
+
+@jit
+def project_limbs(tw, theta, g, rows, dx, TH, S, C, P3, J, P, vee, VN, cth, do_limbs):
+    """``g[rows] = exp(dx[:, n:]) g[rows]`` (when ``dx`` has rows); then, with ``do_limbs``,
+    the limbs at ``θ[rows]`` (``J``) and the start of the residual's logarithm (``P``,
+    ``vee`` and its norm ``VN``, ``cth``).  ``S, C, P3``: sin, cos and cube of ``T``."""
+    m, kc = tw.shape[1], tw.shape[2]
+    n = m * kc
+    step = dx.shape[0] > 0
+    G, G2, E, W, W2, V = _work()
+    xi = np.empty((m, kc, 6))
+    gl = np.empty((m, 4, 4))
+    for i in range(rows.shape[0]):
+        b = rows[i]
+        if step:
+            exp6(dx[i, n:], TH[i, n], S[i, n], C[i, n], P3[i, n], E, W, W2, V)
+            mm4(E, g[b], G2)
+            g[b] = G2
+        if not do_limbs:
+            continue
+        for l in range(m):
+            for j in range(kc):
+                x = theta[b, l * kc + j]
+                for q in range(6):
+                    xi[l, j, q] = tw[b, l, j, q] * x
+        th = TH[i, :n].reshape((m, kc))
+        _limb_row(tw[b], xi, th, S[i, :n].reshape((m, kc)), C[i, :n].reshape((m, kc)),
+                  P3[i, :n].reshape((m, kc)), J[i], gl, G, G2, E, W, W2, V)
+        _rel_row(gl, g[b], P[i], vee[i], cth[i], G)
+        for l in range(m):
+            VN[i, l] = norm3(vee[i, l, 0], vee[i, l, 1], vee[i, l, 2])
+
+
+@jit
+def project_step(rows, J, P, vee, TH2, SN, TN, res, Jl, fresh, tol, rcond, dx, out_rows):
+    """The residuals ``log(gᵢ g⁻¹)`` of ``rows`` (``TH2 = arctan2(VN, cth)``, ``SN, TN``: sin
+    of its clamp and tan of half that), their largest entries into ``res``; the rows below
+    ``tol`` keep their limbs (``Jl``, ``fresh``), the others get Newton steps ``dx``.
+    Returns how many rows step (their numbers in ``out_rows``)."""
+    m = J.shape[1]
+    r = np.empty(6 * m)
+    W = np.empty((3, 3))
+    W2 = np.empty((3, 3))
+    Gm, piv, y = _newton_work(m)
+    cnt = 0
+    for i in range(rows.shape[0]):
+        b = rows[i]
+        _log6_row(P[i], vee[i], TH2[i], SN[i], TN[i], r, W, W2)
+        big = 0.0  # numpy's abs(r).max(): NaN wins
+        for q in range(6 * m):
+            a = abs(r[q])
+            if np.isnan(a):
+                big = a
+                break
+            big = max(big, a)
+        res[b] = big
+        if not (big >= tol):
+            Jl[b] = J[i]
+            fresh[b] = True
+            continue
+        _newton_one(J[i], r, rcond, Gm, piv, y, dx[cnt])
+        out_rows[cnt] = b
+        cnt += 1
+    return cnt

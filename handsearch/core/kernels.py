@@ -9,6 +9,16 @@ this machine's BLAS sums the 3×3 and 4×4 products (a fused multiply-add chain;
 matrix--vector product it depends on the matrix's memory layout).  So a table screened
 with the kernels is byte-identical to one screened without them.
 
+:func:`project` runs the screen's whole Newton projection (forward kinematics, residual,
+:func:`newton_step`, the update) as three compiled stages per iteration, between which
+numpy evaluates sin, cos, power, arctan2 and tan on the stage's whole batch: numpy's
+vectorised versions round otherwise than the C library the compiled code would call.
+:func:`coupling` and the ranks and kernels of couplings (:func:`coupling_ranks`,
+:func:`coupling_kernel_projection`) build one matrix at a time instead of the stack.  The
+linear algebra of :func:`newton_step`, :func:`row_basis` and :func:`kernel_projection` is
+written twice, compiled and numpy, with every sum in index order and no BLAS, so the two
+give the same floats on any machine.
+
 That order is a property of the BLAS build, not of numpy, so it is *checked, not
 assumed*: on first use, :func:`compiled` runs both paths on a seeded random batch and
 uses the kernels only if every float agrees; otherwise (another BLAS, a CPU without FMA,
@@ -41,13 +51,21 @@ from handsearch.core.batched import adjoint_apply_batch, exp6_batch, inv_batch, 
 __all__ = [
     "STEP_RCOND",
     "compiled",
+    "coupling",
+    "coupling_kernel_projection",
+    "coupling_numpy",
+    "coupling_ranks",
     "exp6_left",
     "kernel_projection",
     "kernel_projection_numpy",
     "limbs",
     "limbs_numpy",
+    "max_distance",
+    "max_distance_numpy",
     "newton_step",
     "newton_step_numpy",
+    "project",
+    "project_numpy",
     "ranks",
     "residual",
     "residual_numpy",
@@ -161,6 +179,57 @@ def newton_step_numpy(J: np.ndarray, r: np.ndarray, rcond: float = STEP_RCOND) -
     return -s
 
 
+def coupling_numpy(J: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
+    """``[X₁, −X₂, 0 …; X₁, 0, −X₃ …]`` of the column blocks ``Xᵢ = Jᵢᵀ`` ``(B, 6, KC)`` of
+    limb Jacobians ``J`` ``(B, m, KC, 6)`` (and ``extra`` ``(B, 6, k)`` as a last block): its
+    kernel is ``{(θᵢ): X₁θ₁ = Xᵢθᵢ ∀i}``, so ``dim ∩ᵢ span Xᵢ = Σ ρ(Xᵢ) − ρ(M)``."""
+    blocks = [np.swapaxes(J[:, i], -1, -2) for i in range(J.shape[1])]
+    if extra is not None:
+        blocks.append(extra)
+    B = blocks[0].shape[0]
+    ks = [b.shape[2] for b in blocks]
+    off = np.concatenate([[0], np.cumsum(ks)])
+    M = np.zeros((B, 6 * (len(blocks) - 1), int(off[-1])))
+    for i in range(1, len(blocks)):
+        M[:, 6 * (i - 1) : 6 * i, : ks[0]] = blocks[0]
+        M[:, 6 * (i - 1) : 6 * i, off[i] : off[i + 1]] = -blocks[i]
+    return M
+
+
+def max_distance_numpy(P: np.ndarray) -> np.ndarray:
+    """The largest distance between two of the points ``P`` ``(B, p, 3)`` of each row."""
+    return np.sqrt(((P[:, :, None, :] - P[:, None, :, :]) ** 2).sum(-1)).max((1, 2))
+
+
+def project_numpy(tw: np.ndarray, theta: np.ndarray, g: np.ndarray, iters: int, tol: float):
+    """Batched Newton projection onto the closure manifold (see :func:`project`), by the
+    numpy functions of this module."""
+    B, m, kc, _ = tw.shape
+    n = m * kc
+    res = np.full(B, np.inf)
+    theta = theta.copy()
+    g = g.copy()
+    rows = np.arange(B)  # rows still iterating
+    Jl = np.zeros(tw.shape)
+    fresh = np.zeros(B, bool)
+    for _ in range(iters):
+        if rows.size == 0:
+            break
+        J, gl = limbs_numpy(tw[rows], theta[rows].reshape(len(rows), m, kc))
+        r = residual_numpy(gl, g[rows])
+        res[rows] = np.abs(r).max(-1)
+        act = res[rows] >= tol
+        Jl[rows[~act]] = J[~act]
+        fresh[rows[~act]] = True
+        if not act.any():
+            break
+        dx = newton_step_numpy(J[act], r[act])
+        rows = rows[act]
+        theta[rows] += dx[:, :n]
+        g[rows] = exp6_left_numpy(dx[:, n:], g[rows])
+    return theta, g, res, Jl, fresh
+
+
 def row_basis_numpy(M: np.ndarray, rank_tol: float) -> tuple[np.ndarray, np.ndarray]:
     """Orthonormal bases of the row spaces of ``M`` ``(R, q, n)``: ``Q`` ``(R, q, n)`` (rows
     past each rank zero) and the ranks ``(R,)``.
@@ -237,6 +306,11 @@ class _Kernels(NamedTuple):
     newton_step: object
     kernel_projection: object
     row_basis: object
+    project: tuple  #: (angles, limbs, step)
+    coupling: object
+    coupling_qr_ranks: object
+    coupling_kernel_projection: object
+    max_distance: object
 
 
 def _build() -> _Kernels:
@@ -244,7 +318,8 @@ def _build() -> _Kernels:
     from handsearch.core import _compiled as c
 
     return _Kernels(c.limbs, (c.rel, c.log6), c.exp6_left, c.qr_ranks, c.newton_step, c.kernel_projection,
-                    c.row_basis)
+                    c.row_basis, (c.project_angles, c.project_limbs, c.project_step), c.coupling,
+                    c.coupling_qr_ranks, c.coupling_kernel_projection, c.max_distance)
 
 
 def _exp_terms(xi: np.ndarray):
@@ -272,6 +347,45 @@ def _exp6_left_compiled(k, xi, g):
     return k(xi, *_exp_terms(xi), g)
 
 
+def _project_compiled(k, tw, theta, g, iters, tol):
+    """:func:`project_numpy` in three compiled stages per iteration (see
+    :mod:`handsearch.core._compiled`); numpy evaluates sin, cos, power, arctan2 and tan."""
+    angles, limbs_, step = k
+    B, m, kc, _ = tw.shape
+    n = m * kc
+    theta = np.array(theta, dtype=np.float64, order="C")  # copies
+    g = np.array(g, dtype=np.float64, order="C")
+    res = np.full(B, np.inf)
+    Jl = np.zeros(tw.shape)
+    fresh = np.zeros(B, bool)
+    TH, T = np.empty((B, n + 1)), np.empty((B, n + 1))
+    J, P = np.empty((B, m, kc, 6)), np.empty((B, m, 4, 4))
+    vee, VN, cth = np.empty((B, m, 3)), np.empty((B, m)), np.empty((B, m))
+    out_dx, out_rows = np.empty((B, n + 6)), np.empty(B, np.int64)
+    rows = np.arange(B)
+    dx = out_dx[:0]
+    for _ in range(iters):
+        R = len(rows)
+        if R == 0:
+            break
+        angles(tw, theta, rows, dx, TH[:R], T[:R])
+        t = T[:R]
+        limbs_(tw, theta, g, rows, dx, TH[:R], np.sin(t), np.cos(t), t**3, J[:R], P[:R], vee[:R], VN[:R],
+               cth[:R], True)
+        th2 = np.arctan2(VN[:R], cth[:R])
+        t2 = np.where(th2 < 1e-3, 1.0, th2)
+        cnt = step(rows, J[:R], P[:R], vee[:R], th2, np.sin(t2), np.tan(t2 / 2), res, Jl, fresh, tol,
+                   STEP_RCOND, out_dx, out_rows)
+        rows, dx = out_rows[:cnt].copy(), out_dx[:cnt].copy()
+    if len(dx):  # the last iteration's step
+        R = len(rows)
+        angles(tw, theta, rows, dx, TH[:R], T[:R])
+        t = T[:R]
+        limbs_(tw, theta, g, rows, dx, TH[:R], np.sin(t), np.cos(t), t**3, J[:R], P[:R], vee[:R], VN[:R],
+               cth[:R], False)
+    return theta, g, res, Jl, fresh
+
+
 def _probe(kernels) -> bool:
     """Both paths on a seeded random batch (angles from 1e-5 to 2 rad, every branch)."""
     k = kernels
@@ -293,7 +407,30 @@ def _probe(kernels) -> bool:
                 and all(np.array_equal(x, y) for x, y in zip(k.row_basis(Js[:, 0].copy(), 1e-7),
                                                              row_basis_numpy(Js[:, 0], 1e-7)))
                 and np.array_equal(_residual_compiled(k.residual, gl, g), residual_numpy(gl, g))
-                and np.array_equal(_exp6_left_compiled(k.exp6_left, xi, g), exp6_left_numpy(xi, g)))
+                and np.array_equal(_exp6_left_compiled(k.exp6_left, xi, g), exp6_left_numpy(xi, g))
+                and _probe_fused(k, rng, tw, Js))
+
+
+def _probe_fused(k, rng, tw, Js) -> bool:
+    """The fused kernels (projection, coupling, its ranks and kernel, distances) against
+    the numpy path on the probe's batch."""
+    theta = rng.standard_normal((64, 15)) * 0.2
+    g = exp6_batch(rng.standard_normal((64, 6)) * 0.05)
+    same = all(np.array_equal(a, b) for a, b in zip(_project_compiled(k.project, tw, theta, g, 12, 1e-12),
+                                                      project_numpy(tw, theta, g, 12, 1e-12)))
+    ext = rng.standard_normal((64, 6, 2))
+    M, Me = coupling_numpy(Js), coupling_numpy(Js, ext)
+    r, s, c = np.empty(64, np.int64), np.empty(64, np.bool_), np.empty(64, np.bool_)
+    r2, s2, c2 = np.empty(64, np.int64), np.empty(64, np.bool_), np.empty(64, np.bool_)
+    k.qr_ranks(Me, 1e-7, 1e3, r, s, c)
+    k.coupling_qr_ranks(Js, ext, True, 1e-7, 1e3, r2, s2, c2)
+    z = rng.standard_normal((64, Js.shape[1] * Js.shape[2]))
+    P = rng.standard_normal((64, 7, 3))
+    return bool(same and np.array_equal(k.coupling(Js, np.zeros((64, 6, 0)), False), M)
+                and np.array_equal(k.coupling(Js, ext, True), Me)
+                and np.array_equal(r, r2) and np.array_equal(s, s2) and np.array_equal(c, c2)
+                and np.array_equal(k.coupling_kernel_projection(Js, z, 1e-7), kernel_projection_numpy(M, z, 1e-7))
+                and np.array_equal(k.max_distance(P), max_distance_numpy(P)))
 
 
 def compiled():
@@ -395,3 +532,63 @@ def row_basis(M: np.ndarray, rank_tol: float) -> tuple[np.ndarray, np.ndarray]:
     if k is None:
         return row_basis_numpy(M, rank_tol)
     return k.row_basis(_c(M), rank_tol)
+
+
+def project(tw: np.ndarray, theta: np.ndarray, g: np.ndarray, iters: int, tol: float):
+    """Batched Newton projection onto the closure manifold of limbs with twists ``tw``
+    ``(B, m, KC, 6)`` from coordinates ``theta`` ``(B, m·KC)`` and object displacements
+    ``g`` ``(B, 4, 4)``: at most ``iters`` steps of :func:`newton_step`.  Returns ``θ``,
+    ``g``, the residuals (largest entry of the last ``log(gᵢ g⁻¹)`` evaluated), the limb
+    Jacobians at the returned ``θ`` and the rows where they are that (``fresh``: rows that
+    stopped iterating; a row still stepping after the last iteration is not).
+
+    A row whose residual is below ``tol`` takes no step, so its residual cannot change: only
+    the rows still iterating are recomputed (every operation is row by row, so the figures
+    are those of recomputing the whole batch).  Compiled where available (the same floats
+    as :func:`project_numpy`).
+    """
+    k = compiled()
+    if k is None or tw.shape[2] == 0:
+        return project_numpy(tw, theta, g, iters, tol)
+    return _project_compiled(k.project, _c(tw), theta, g, iters, tol)
+
+
+def coupling(J: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
+    """:func:`coupling_numpy`, compiled where available (the same floats: copies and negations)."""
+    k = compiled()
+    if k is None:
+        return coupling_numpy(J, extra)
+    return k.coupling(_c(J), *_extra(J, extra))
+
+
+def _extra(J: np.ndarray, extra: np.ndarray | None):
+    return (_c(extra), True) if extra is not None else (np.zeros((len(J), 6, 0)), False)
+
+
+def coupling_ranks(J: np.ndarray, extra: np.ndarray | None, rank_tol: float, guard: float = 1e3):
+    """:func:`ranks` of :func:`coupling` ``(J, extra)``, each matrix built in turn; ``None``
+    without the compiled kernels."""
+    k = compiled()
+    if k is None:
+        return None
+    out = np.empty(len(J), np.int64)
+    sure = np.empty(len(J), np.bool_)
+    clear = np.empty(len(J), np.bool_)
+    k.coupling_qr_ranks(_c(J), *_extra(J, extra), rank_tol, guard, out, sure, clear)
+    return out, sure, clear
+
+
+def coupling_kernel_projection(J: np.ndarray, z: np.ndarray, rank_tol: float) -> np.ndarray:
+    """:func:`kernel_projection` of :func:`coupling` ``(J)`` (compiled: each matrix built in turn)."""
+    k = compiled()
+    if k is None:
+        return kernel_projection_numpy(coupling_numpy(J), z, rank_tol)
+    return k.coupling_kernel_projection(_c(J), _c(z), rank_tol)
+
+
+def max_distance(P: np.ndarray) -> np.ndarray:
+    """:func:`max_distance_numpy`, compiled where available (the same floats)."""
+    k = compiled()
+    if k is None or P.shape[1] == 0:
+        return max_distance_numpy(P)
+    return k.max_distance(_c(P))

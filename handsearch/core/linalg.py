@@ -94,21 +94,38 @@ def batch_rank(M: np.ndarray, guard: float | None = None):
     if M.shape[-1] == 0 or M.shape[-2] == 0:
         r = np.zeros(M.shape[:-2], np.int64)
         return r if guard is None else (r, np.zeros(M.shape[:-2], bool))
-    g = 1.0 if guard is None else guard
-    got = kernels.ranks(M, RANK_TOL, g)
     flat = M.reshape((-1,) + M.shape[-2:])
+    got = kernels.ranks(M, RANK_TOL, 1.0 if guard is None else guard)
+    r = _settle(got, lambda rows: flat[rows], len(flat), guard)
+    return r.reshape(M.shape[:-2]) if guard is None else (r[0].reshape(M.shape[:-2]), r[1].reshape(M.shape[:-2]))
+
+
+def coupling_rank(J: np.ndarray, extra: np.ndarray | None = None, guard: float | None = None):
+    """:func:`batch_rank` of the coupling matrices of limb Jacobians ``J`` ``(B, m, KC, 6)``
+    (and ``extra``; :func:`handsearch.core.kernels.coupling`), without building the whole
+    stack where the compiled kernels run."""
+    got = kernels.coupling_ranks(J, extra, RANK_TOL, 1.0 if guard is None else guard)
+    return _settle(got, lambda rows: kernels.coupling(J[rows], None if extra is None else extra[rows]),
+                   len(J), guard)
+
+
+def _settle(got, matrices, n: int, guard: float | None):
+    """Ranks (and ``near``, with ``guard``) of ``n`` matrices from pivoted QR's answer ``got``
+    (``(ranks, sure, clear)``; ``None``: the SVD for all) and the SVD of ``matrices(rows)``
+    where QR's bounds do not prove its answer, or with ``guard`` are too loose to say how
+    clearly it holds."""
+    g = 1.0 if guard is None else guard
     if got is None:
-        r, near = _svd_rank_near(flat, g)
+        r, near = _svd_rank_near(matrices(np.arange(n)), g)
     else:  # pivoted QR where its bounds prove the SVD's answer, the SVD elsewhere
         r, sure, clear = got
-        near = np.zeros(len(r), bool)
+        near = np.zeros(n, bool)
         if not sure.all():
-            r[~sure], near[~sure] = _svd_rank_near(flat[~sure], g)
+            r[~sure], near[~sure] = _svd_rank_near(matrices(~sure), g)
         loose = sure & ~clear  # decided, but the bounds are too loose to say how clearly
         if guard is not None and loose.any():
-            near[loose] = _svd_rank_near(flat[loose], g)[1]
-    r = r.reshape(M.shape[:-2])
-    return r if guard is None else (r, near.reshape(M.shape[:-2]))
+            near[loose] = _svd_rank_near(matrices(loose), g)[1]
+    return r if guard is None else (r, near)
 
 
 def _svd_rank(M: np.ndarray) -> np.ndarray:

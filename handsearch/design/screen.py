@@ -194,59 +194,17 @@ def _residual(gl: np.ndarray, g: np.ndarray) -> np.ndarray:
 
 
 def _project(tw, theta, g, iters=NEWTON_ITERS):
-    """Batched Newton projection onto the closure manifold; returns θ, g, residual, and the
-    limb Jacobians at the returned θ with the rows where they are that (``fresh``: rows
-    that stopped iterating; a row still stepping after the last iteration is not).
+    """Batched Newton projection onto the closure manifold (:func:`handsearch.core.kernels.project`):
+    θ, g, residual, and the limb Jacobians at the returned θ with the rows where they are
+    that (``fresh``).
 
     Steps are minimal-norm solutions ``dx = −A_pᵀ (A_p A_pᵀ)⁻¹ r_p`` on the equations ``p``
     a pivoted Cholesky factorization of the ``6m × 6m`` Gram matrix keeps
-    (:func:`handsearch.core.kernels.newton_step`).  A row whose residual is below
-    ``NEWTON_TOL`` takes no step, so its residual cannot change: only the rows still
-    iterating are recomputed (every operation is row by row, so the figures are the same
-    as recomputing the whole batch).
+    (:func:`handsearch.core.kernels.newton_step`): a plain damped solve amplifies the
+    residual's component outside the range of ``A`` (dependent equations, as every
+    overconstrained hand has) and can drag Newton onto another branch.
     """
-    B, m, kc, _ = tw.shape
-    n = m * kc
-    res = np.full(B, np.inf)
-    theta = theta.copy()
-    g = g.copy()
-    rows = np.arange(B)  # rows still iterating
-    Jl = np.zeros_like(tw)
-    fresh = np.zeros(B, bool)
-    for _ in range(iters):
-        if rows.size == 0:
-            break
-        J, gl = _limbs(tw[rows], theta[rows].reshape(len(rows), m, kc))
-        r = _residual(gl, g[rows])
-        res[rows] = np.abs(r).max(-1)
-        act = res[rows] >= NEWTON_TOL
-        Jl[rows[~act]] = J[~act]
-        fresh[rows[~act]] = True
-        if not act.any():
-            break
-        # minimal-norm step on a maximal independent set of the closure equations: a plain
-        # damped solve amplifies the residual's component outside the range of A (dependent
-        # equations, as every overconstrained hand has) and can drag Newton onto another branch
-        dx = kernels.newton_step(J[act], r[act])
-        rows = rows[act]
-        theta[rows] += dx[:, :n]
-        g[rows] = kernels.exp6_left(dx[:, n:], g[rows])
-    return theta, g, res, Jl, fresh
-
-
-def _coupling(blocks: list[np.ndarray]) -> np.ndarray:
-    """``[X₁, −X₂, 0 …; X₁, 0, −X₃ …]``: its kernel is ``{(θᵢ): X₁θ₁ = Xᵢθᵢ ∀i}``.
-
-    ``blocks`` are ``(B, 6, kᵢ)`` column blocks; ``dim ∩ᵢ span Xᵢ = Σ ρ(Xᵢ) − ρ(M)``.
-    """
-    B = blocks[0].shape[0]
-    ks = [b.shape[2] for b in blocks]
-    off = np.concatenate([[0], np.cumsum(ks)])
-    M = np.zeros((B, 6 * (len(blocks) - 1), int(off[-1])))
-    for i in range(1, len(blocks)):
-        M[:, 6 * (i - 1) : 6 * i, : ks[0]] = blocks[0]
-        M[:, 6 * (i - 1) : 6 * i, off[i] : off[i + 1]] = -blocks[i]
-    return M
+    return kernels.project(tw, theta, g, iters, NEWTON_TOL)
 
 
 def _cols(J: np.ndarray) -> list[np.ndarray]:
@@ -263,15 +221,13 @@ def _intersection(J: np.ndarray, rJ: np.ndarray, extra: np.ndarray | None = None
 
 
 def _coupling_rank(J: np.ndarray, extra: np.ndarray | None = None, guard: float | None = None):
-    """``ρ`` of :func:`_coupling` of the limbs' column blocks (and ``extra``); 0 for one block.
-    With ``guard``: ``(ρ, near)`` (:func:`handsearch.core.linalg.batch_rank`)."""
-    blocks = _cols(J)
-    if extra is not None:
-        blocks.append(extra)
-    if len(blocks) == 1:
+    """``ρ`` of the coupling (:func:`handsearch.core.kernels.coupling`) of the limbs' column
+    blocks (and ``extra``); 0 for one block.  With ``guard``: ``(ρ, near)``
+    (:func:`handsearch.core.linalg.batch_rank`)."""
+    if J.shape[1] + (extra is not None) == 1:
         r = np.zeros(len(J), np.int64)
         return r if guard is None else (r, np.zeros(len(J), bool))
-    return linalg.batch_rank(_coupling(blocks), guard)
+    return linalg.coupling_rank(J, extra, guard)
 
 
 def _dims(J, valid, locked, rC=None, guard=None):
@@ -331,7 +287,7 @@ def _kernel_step(J, valid, z, m, kc):
     n = m * kc
     # z projected on the kernel: the step depends on the kernel only, not on the basis a
     # factorization would pick inside it (arbitrary within a repeated singular value)
-    th = z if m == 1 else kernels.kernel_projection(_coupling(blocks), z, RANK_TOL)
+    th = z if m == 1 else kernels.coupling_kernel_projection(J, z, RANK_TOL)
     th = th * valid.reshape(B, n)
     delta = (blocks[0] @ th[:, :kc, None])[..., 0]
     d = np.concatenate([th, delta], 1)
@@ -408,7 +364,7 @@ def _scale(ca: ChoiceArrays, L: np.ndarray, O: np.ndarray) -> np.ndarray:
     B = L.shape[0]
     P = ca.pts[L].reshape(B, -1, 3)
     P = np.concatenate([P, np.broadcast_to(O, (B, 1, 3))], 1)
-    d = np.sqrt(((P[:, :, None, :] - P[:, None, :, :]) ** 2).sum(-1)).max((1, 2))
+    d = kernels.max_distance(P)
     return np.where(d > GEOM_TOL, d, 1.0)
 
 
@@ -740,6 +696,8 @@ def _first_order_primitives(ca: ChoiceArrays, scale, J0, rJ0, F, rF, keys=None) 
         # tangent of P inside every limb's twist span at the reference
         # (limb by limb, only the pairs still in: a failed limb decides the pair)
         tangent = np.broadcast_to(rP > 0, (B, npr)).copy()
+        if keys is not None:
+            scales, scale_no = np.unique(scale, return_inverse=True)
         for i in range(m):
             bi, ki = np.nonzero(tangent)
             if not len(bi):
@@ -747,9 +705,9 @@ def _first_order_primitives(ca: ChoiceArrays, scale, J0, rJ0, F, rF, keys=None) 
             if keys is None:
                 rep, inv = np.arange(len(bi)), np.arange(len(bi))
             else:
-                _, rep, inv = np.unique(np.column_stack([keys[bi, i], scale[bi], ki]), axis=0,
-                                        return_index=True, return_inverse=True)
-                inv = inv.reshape(-1)
+                # one integer per (key, scale, primitive): a 1-D unique, not a row-wise one
+                code = (keys[bi, i] * (len(scales) + 1) + scale_no[bi]) * npr + ki
+                _, rep, inv = np.unique(code, return_index=True, return_inverse=True)
             br, kr = bi[rep], ki[rep]
             stacked = np.concatenate([Ps[br, kr], J0[br, i]], 1)
             tangent[bi, ki] = (linalg.batch_rank(stacked) == rJ0[br, i])[inv]
