@@ -137,6 +137,16 @@ def _screen_task(task) -> tuple[int, pd.DataFrame]:
     return index, df
 
 
+def _screen_chunk(job) -> tuple[int, int]:
+    """:func:`_screen_task` of ``job = (task, checkpoint folder)``, its rows written to the
+    checkpoint by the worker (atomically: a killed run never leaves part of a chunk), so the
+    parent neither unpickles nor writes them.  Returns the chunk's index and row count."""
+    task, ck = job
+    index, df = _screen_task(task)
+    atomic_parquet(df, ck / f"chunk-{index:06d}.parquet")
+    return index, len(df)
+
+
 def _full_task(task) -> tuple[str, dict, object]:
     """One layout's judge (:func:`score.judge_scores`) or full analysis
     (:func:`score.full_scores`, from the judge's result and figures when ``judged`` is given).
@@ -171,21 +181,19 @@ def _draw_task(task) -> None:
 
 # -------------------------------------------------------------------------- helpers
 def _versions() -> dict:
-    import matplotlib
-    import numpy
-    import pandas
-    import pyarrow
+    """The versions of handsearch and the libraries its outputs depend on (from the
+    installed packages' metadata: importing matplotlib for its version costs a fifth of a
+    second)."""
+    from importlib.metadata import PackageNotFoundError, version
 
-    try:
-        from importlib.metadata import version
+    def of(name: str) -> str:
+        try:
+            return version(name)
+        except PackageNotFoundError:
+            return "unknown"
 
-        hs = version("handsearch")
-    except Exception:  # noqa: BLE001
-        hs = "unknown"
-    return {
-        "handsearch": hs, "python": platform.python_version(), "numpy": numpy.__version__,
-        "pandas": pandas.__version__, "pyarrow": pyarrow.__version__, "matplotlib": matplotlib.__version__,
-    }
+    return {"handsearch": of("handsearch"), "python": platform.python_version(),
+            **{m: of(m) for m in ("numpy", "pandas", "pyarrow", "matplotlib")}}
 
 
 def _tasks(cat: generate.Catalog, seed: int, chunk_size: int, limit: int | None):
@@ -286,8 +294,12 @@ class _Refiner:
         self.progress = progress
         self.t0 = time.perf_counter()
         # the screen's order, once; refinement re-ranks only a window at its front
-        self.order = pd.Index(self.base["key"]).get_indexer(self.rank_all()["key"])
+        first = self.rank_all()
+        self.order = pd.Index(self.base["key"]).get_indexer(first["key"])
         self.w = min(max(WINDOW, 64 * top), len(self.order))
+        # keys are unique, so the ranking is a total order: while no row has changed, the
+        # window's ranking is this one whenever the window is the whole table
+        self._unchanged = first if self.w >= len(self.order) else None
         for stage in ("judge", "full"):
             (ck / stage).mkdir(exist_ok=True)
 
@@ -301,6 +313,9 @@ class _Refiner:
         Rows outside it are untouched screen rows in the screen's order, so the first of
         them bounds them all; the window grows while that row would enter the top.
         """
+        if self._unchanged is not None:
+            ranked, self._unchanged = self._unchanged, None
+            return ranked
         while True:
             win = self.base.iloc[self.order[: self.w]]
             ranked = score.rank(win, self.space.rank_by, self.space.constraints)
@@ -319,6 +334,7 @@ class _Refiner:
     def finite(self, ranked: pd.DataFrame, n: int) -> None:
         """The batched finite test on the first ``n`` untested screen rows in rank order."""
         t = time.perf_counter()
+        self._unchanged = None
         cand = ranked[(ranked["stage"] == "screen") & (ranked["primitives_met"] > 0)].head(n)
         cols = score.primitive_columns(self.space)
         for m, grp in cand.groupby("n_fingers", sort=True):
@@ -337,6 +353,7 @@ class _Refiner:
     def judge(self, keys: list[str], stage: str, store: dict, bar) -> None:
         """The judge stage (rows become ``verified``) or the full analysis (``full``) of ``keys``, cached; applied to the table."""
         t = time.perf_counter()
+        self._unchanged = None
         fresh = []
         for k in keys:
             p = _full_path(self.ck, k, stage)
@@ -480,13 +497,16 @@ def _screen_stage(space: Space, tasks, total: int, ck: Path, pool, progress: boo
     t1 = time.perf_counter()
     sizes = {t[1]: _task_size(t) for t in tasks}
     screened_now = 0
-    for index, df in _map(pool, _screen_task, todo):
-        atomic_parquet(df, ck / f"chunk-{index:06d}.parquet")
-        screened_now += len(df)
+    chunks = _map(pool, _screen_chunk, [(t, ck) for t in todo])
+    # each chunk is read back as soon as it is written: with a pool, while it screens others
+    frames = {i: pd.read_parquet(ck / f"chunk-{i:06d}.parquet") for i in sorted(done)}
+    for index, rows in chunks:
+        frames[index] = pd.read_parquet(ck / f"chunk-{index:06d}.parquet")
+        screened_now += rows
         bar.update(sizes[index])
     bar.close()
     t_screen = time.perf_counter() - t1
-    frames = [pd.read_parquet(ck / f"chunk-{t[1]:06d}.parquet") for t in tasks]
+    frames = [frames[t[1]] for t in tasks]
     frames = [f for f in frames if len(f)]
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(score.COLUMNS))
     if space.sample is not None:
@@ -605,7 +625,7 @@ def enumerate_space(
         tables.write_markdown(ranked, out, title, counts, warning=warning)
         if report:
             html.write_report(ranked, out, title, counts, details, warning=warning)
-        versions = _versions()  # its imports while the pool draws
+        versions = _versions()
         drawn, results = drawing
         for _ in results:  # the drawings' errors surface here
             pass
