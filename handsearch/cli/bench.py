@@ -150,11 +150,12 @@ def _pin_figures(ph, q, locked_idx, rtol) -> tuple[int, int, int]:
     return K.shape[1], rank(Jo @ K), rank(Jo @ KL)
 
 
-def pinocchio_rate(space: str = TWO, layouts: int = 200, seed: int = 0) -> dict:
+def pinocchio_rate(space: str = TWO, layouts: int = 200, seed: int = 0, repeat: int = 3) -> dict:
     """Per-layout Pinocchio figures at the screen's reference and generic configurations.
 
-    Returns the rate (layouts/s, model building included: what a user would write), the
-    screen's rate on the same layouts, and how many layouts both give the same figures.
+    Returns the rate (layouts/s, model building included: what a user would write; best of
+    ``repeat`` runs after a warm-up, as :func:`screen_rate`), the screen's rate on the same
+    layouts, and how many layouts both give the same figures.
     """
     from handsearch.engine.pinocchio_bridge import RANK_RTOL, build_pinocchio, configuration
 
@@ -166,23 +167,33 @@ def pinocchio_rate(space: str = TWO, layouts: int = 200, seed: int = 0) -> dict:
     r = screen(cat, L, seed=seed)
     t_screen = time.perf_counter() - t
     hands = [generate.build_hand(cat, row, actuated=r.actuated_names(cat, L, b)) for b, row in enumerate(L)]
-    agree = checked = 0
-    t = time.perf_counter()
-    for b, (row, hand) in enumerate(zip(L, hands)):
-        ph = build_pinocchio(hand)
-        locked = [ph.coordinates[a] for a in hand.actuated]
-        g = r.g[b].copy()
-        g[:3, 3] *= r.scale[b]
-        q_gen = configuration(ph, _joint_values(cat, ca, row, r.theta[b], r.scale[b]), g)
-        ref = _pin_figures(ph, ph.q0(), locked, RANK_RTOL)
-        gen = _pin_figures(ph, q_gen, locked, RANK_RTOL)
-        if r.converged[b]:
-            checked += 1
-            agree += (ref[1:] == (r.ref_object_dof[b], r.ref_uncontrollable_dof[b])
-                      and gen[1:] == (r.object_dof[b], r.uncontrollable_dof[b]))
-    t_pin = time.perf_counter() - t
-    return {"space": space, "layouts": len(L), "rate": len(L) / t_pin, "screen_rate": len(L) / t_screen,
-            "checked": checked, "agree": agree}
+
+    def run():
+        agree = checked = 0
+        for b, (row, hand) in enumerate(zip(L, hands)):
+            ph = build_pinocchio(hand)
+            locked = [ph.coordinates[a] for a in hand.actuated]
+            g = r.g[b].copy()
+            g[:3, 3] *= r.scale[b]
+            q_gen = configuration(ph, _joint_values(cat, ca, row, r.theta[b], r.scale[b]), g)
+            ref = _pin_figures(ph, ph.q0(), locked, RANK_RTOL)
+            gen = _pin_figures(ph, q_gen, locked, RANK_RTOL)
+            if r.converged[b]:
+                checked += 1
+                agree += (ref[1:] == (r.ref_object_dof[b], r.ref_uncontrollable_dof[b])
+                          and gen[1:] == (r.object_dof[b], r.uncontrollable_dof[b]))
+        return agree, checked
+
+    # warmed up and best of ``repeat``, as the screen's rate: Pinocchio's import and first
+    # model are not the baseline's cost per layout
+    build_pinocchio(hands[0])
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        agree, checked = run()
+        best = min(best, time.perf_counter() - t)
+    return {"space": space, "layouts": len(L), "rate": len(L) / best, "screen_rate": len(L) / t_screen,
+            "checked": checked, "agree": agree, "repeat": repeat}
 
 
 def agreement(space: str, n: int, seed: int = 1) -> dict:
@@ -256,7 +267,7 @@ def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
     out["two_finger_layouts_per_s_per_core"] = r2["rate"]
     out["three_finger_budget_layouts_per_s_per_core"] = r3["rate"]
     out["screen_samples"] = [r2, r3]
-    pin = pinocchio_rate(TWO, npin, seed)
+    pin = pinocchio_rate(TWO, npin, seed, 1 if quick else 3)
     out["pinocchio_layouts_per_s"] = pin["rate"]
     out["ratio_vs_pinocchio"] = r2["rate"] / pin["rate"]
     out["pinocchio_agrees"] = pin["agree"] == pin["checked"]
