@@ -8,11 +8,11 @@ Rows (one core, BLAS single-threaded, unless a row says otherwise):
   Pinocchio model with 3-D point constraints, ranks of its constraint Jacobian at the
   screen's reference and generic configurations), layouts/s, and the screen's ratio;
 * ``enumerate two_finger`` wall time with ``--jobs 2`` and its speed-up over ``--jobs 1``
-  (``--quick``: ``--limit 2048``), ``enumerate three_finger`` wall time
-  (2 cores; not in ``--quick``);
+  (best of two alternating runs each; ``--quick``: one, ``--limit 2048``),
+  ``enumerate three_finger`` wall time (2 cores; not in ``--quick``);
 * peak resident memory of the whole run (the bench and every enumeration it ran);
-* the share of each screen spent in LAPACK (numpy's SVD and symmetric eigensolver: the
-  Newton steps' pseudo-inverses, kernel directions, dexterity, budget factorizations), from
+* the share of each screen spent in LAPACK (numpy's SVD and symmetric eigensolver:
+  dexterity, budget factorizations, the ranks pivoted QR leaves undecided), from
   a profile of one more run: the tables depend on their rounding, so while they stay byte
   for byte the same, ``layouts / LAPACK seconds`` bounds the rate;
 * agreement: on a seeded random sample of every space, the screen's DOF figures equal
@@ -273,13 +273,18 @@ def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
     out["pinocchio_agrees"] = pin["agree"] == pin["checked"]
     out["pinocchio"] = pin
     limit = 2048 if quick else None
-    e1 = _enumerate(TWO, 1, limit)
-    e2 = _enumerate(TWO, 2, limit)
+    # best of two alternating runs each (one in --quick), as the rates are best of several:
+    # a wall time of a few seconds on a shared machine varies by a tenth from run to run
+    tries = [(_enumerate(TWO, 1, limit), _enumerate(TWO, 2, limit)) for _ in range(1 if quick else 2)]
+    e1 = min((t[0] for t in tries), key=lambda e: e["wall_s"])
+    e2 = min((t[1] for t in tries), key=lambda e: e["wall_s"])
     out["enumerate_two_finger_jobs2_s"] = e2["wall_s"]
     out["enumerate_two_finger_jobs1_s"] = e1["wall_s"]
+    out["enumerate_two_finger_runs_s"] = {"jobs1": [t[0]["wall_s"] for t in tries],
+                                          "jobs2": [t[1]["wall_s"] for t in tries]}
     out["speedup_jobs2_over_jobs1"] = e1["wall_s"] / e2["wall_s"]
     out["enumerate_limit"] = limit
-    runs = [e1, e2]
+    runs = [e for t in tries for e in t]
     if not quick:
         e3 = _enumerate(THREE, 2, None)
         out["enumerate_three_finger_jobs2_s"] = e3["wall_s"]
@@ -310,7 +315,7 @@ def _table(r: dict) -> list[str]:
         if v is None:
             out.append(f"{label:60s} {'not run':>10s} {now if now else '-':>9} {'':>8s} {target:>8}  -")
             continue
-        limited = key.startswith("enumerate_") and r.get("enumerate_limit")
+        limited = key.startswith(("enumerate_", "speedup_")) and r.get("enumerate_limit")
         if limited:  # a --limit run is no measure of the whole enumeration
             now = target = None
         ratio = "" if not now else (f"{v / now:7.1f}x" if sense == "ge" else f"{now / v:7.1f}x")
@@ -322,6 +327,10 @@ def _table(r: dict) -> list[str]:
         out.append(f"{x['space']}: {x['layouts']} layouts (seeded uniform sample); LAPACK's SVD and eigh take "
                    f"{100 * x['lapack_share']:.0f} % of the screen, {1e6 * x['lapack_s'] / x['layouts']:.0f} us "
                    f"per layout (alone they would allow {x['lapack_ceiling']:.0f} layouts/s)")
+    runs = r.get("enumerate_two_finger_runs_s")
+    if runs:
+        out.append("enumerate two_finger runs (s, best kept): --jobs 1 " + ", ".join(f"{x:.1f}" for x in runs["jobs1"])
+                   + "; --jobs 2 " + ", ".join(f"{x:.1f}" for x in runs["jobs2"]))
     pin = r["pinocchio"]
     out.append(f"Pinocchio: {pin['rate']:.1f} layouts/s on {pin['layouts']} layouts of {pin['space']}; "
                f"figures equal on {pin['agree']}/{pin['checked']} converged layouts")
