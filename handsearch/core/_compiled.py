@@ -4,8 +4,11 @@ Each performs numpy's operations in numpy's order, the 3×3 and 4×4 products in
 this machine's BLAS sums them; :mod:`handsearch.core.kernels` checks that before it uses
 them.  Compiled once and cached beside this file (``__pycache__``).
 
-The helpers of the row loops are inlined (``inline``): called, each passes its arrays as
-reference-counted structures, which took about half the time of the forward kinematics.
+The small helpers of the row loops (3×3 and 4×4 products, exp, norms) are inlined
+(``inline``): called, each passed its arrays as reference-counted structures, which took
+about half the time of the forward kinematics.  Array slices are copied by loops, not by
+slice assignment, whose error messages compile numba's string machinery (seconds at first
+use).
 ``error_model="numpy"``: a division by zero gives IEEE's inf or NaN, as numpy does, instead
 of a check before every division.
 """
@@ -97,9 +100,10 @@ def exp6(x, th, st, ct, t3, g, W, W2, V):
     g[3, 3] = 1.0
 
 
-@inline
+@jit
 def _limb_row(tw, xi, th, st, ct, t3, J, gl, G, G2, E, W, W2, V):
-    """One layout of ``limbs``: ``J`` ``(m, KC, 6)`` and ``gl`` ``(m, 4, 4)``."""
+    """One layout of ``limbs``: ``J`` ``(m, KC, 6)`` and ``gl`` ``(m, 4, 4)``; ``th, st, ct,
+    t3`` flat ``(m·KC,)`` (or longer)."""
     m, kc = tw.shape[0], tw.shape[1]
     for i in range(m):
         for r in range(4):
@@ -118,7 +122,8 @@ def _limb_row(tw, xi, th, st, ct, t3, J, gl, G, G2, E, W, W2, V):
             J[i, j, 3] = mv3(G, x[3], x[4], x[5], 0) + (p1 * w2 - p2 * w1)
             J[i, j, 4] = mv3(G, x[3], x[4], x[5], 1) + (p2 * w0 - p0 * w2)
             J[i, j, 5] = mv3(G, x[3], x[4], x[5], 2) + (p0 * w1 - p1 * w0)
-            exp6(xi[i, j], th[i, j], st[i, j], ct[i, j], t3[i, j], E, W, W2, V)
+            q = i * kc + j
+            exp6(xi[i, j], th[q], st[q], ct[q], t3[q], E, W, W2, V)
             mm4(G, E, G2)
             G, G2 = G2, G
         for r in range(4):
@@ -126,7 +131,7 @@ def _limb_row(tw, xi, th, st, ct, t3, J, gl, G, G2, E, W, W2, V):
                 gl[i, r, c] = G[r, c]
 
 
-@inline
+@jit
 def _work():  # scratch matrices of the row kernels
     return np.empty((4, 4)), np.empty((4, 4)), np.empty((4, 4)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
 
@@ -142,7 +147,7 @@ def limbs(tw, xi, th, st, ct, t3):
     return J, gl
 
 
-@inline
+@jit
 def _rel_row(gl, g, P, vee, cth, gi):
     """One layout of ``rel``: ``gᵢ g⁻¹`` into ``P`` ``(m, 4, 4)``, ``vee`` ``(m, 3)``, ``cth`` ``(m,)``."""
     # g⁻¹ (batched.inv_batch: Rᵀ, −Rᵀp; the transposed product sums in index order)
@@ -175,7 +180,7 @@ def rel(gl, g):  # gᵢ g⁻¹ per limb, and log6's start: the rotation's axis v
     return P, vee, cth
 
 
-@inline
+@jit
 def _log6_row(P, vee, th, sn, tn, out, W, W2):
     """One layout of ``log6``: ``out`` ``(6m,)``."""
     for i in range(P.shape[0]):
@@ -228,7 +233,7 @@ def exp6_left(xi, th, st, ct, t3, g):
     return out
 
 
-@inline
+@jit
 def _qr_one(Mb, rank_tol, guard, A, nrm, Rinv):
     """``(rank, sure, clear)`` of one matrix ``Mb`` ``(r, c)`` (see :func:`qr_ranks`);
     ``A`` ``(c, r)``, ``nrm`` ``(c,)`` and ``Rinv`` are scratch."""
@@ -344,7 +349,7 @@ def coupling_qr_ranks(J, extra, has_extra, rank_tol, guard, out, sure, clear):
         out[b], sure[b], clear[b] = _qr_one(Mb, rank_tol, guard, A, nrm, Rinv)
 
 
-@inline
+@jit
 def _newton_one(Jb, rb, rcond, G, piv, y, out):
     """One row of ``newton_step``: ``out`` ``(N,)`` from ``Jb`` ``(m, KC, 6)`` and ``rb`` ``(6m,)``.
 
@@ -438,7 +443,7 @@ def _newton_one(Jb, rb, rcond, G, piv, y, out):
         out[c] = -out[c]
 
 
-@inline
+@jit
 def _newton_work(m):
     return np.empty((6 * m, 6 * m)), np.empty(6 * m, np.int64), np.empty(6 * m)
 
@@ -513,12 +518,12 @@ def row_basis(M, rank_tol):
     return Q, rank
 
 
-@inline
+@jit
 def _basis_work(q, n):  # scratch of _row_basis_one
     return np.empty((q, n)), np.empty((q, n)), np.empty(q), np.empty(q, np.bool_)
 
 
-@inline
+@jit
 def _kernel_projection_one(Mb, z, rank_tol, W, Q, nrm, used, out):
     """One row of :func:`kernel_projection`: ``out`` ``(n,)``."""
     n = Mb.shape[1]
@@ -550,29 +555,32 @@ def coupling_kernel_projection(J, z, rank_tol):
     """:func:`kernel_projection` of :func:`coupling` ``(J)``, each matrix built in turn."""
     R = J.shape[0]
     extra = np.empty((R, 6, 0))
-    Mb = _coupling_work(J, extra, False)
+    has = extra.shape[2] > 0  # False, typed as a bool (a literal would compile the helpers again)
+    Mb = _coupling_work(J, extra, has)
     q, n = Mb.shape
     out = np.empty((R, n))
     W, Q, nrm, used = _basis_work(q, n)
     for b in range(R):
-        _coupling_row(J, extra, False, b, Mb)
+        _coupling_row(J, extra, has, b, Mb)
         _kernel_projection_one(Mb, z[b], rank_tol, W, Q, nrm, used, out[b])
     return out
 
 
-@inline
+@jit
 def _coupling_work(J, extra, has_extra):  # one matrix of coupling()
     m, kc = J.shape[1], J.shape[2]
     nb = m + 1 if has_extra else m
     return np.empty((6 * (nb - 1), m * kc + (extra.shape[2] if has_extra else 0)))
 
 
-@inline
+@jit
 def _coupling_row(J, extra, has_extra, b, Mb):
     """Row ``b`` of :func:`coupling` into ``Mb``."""
     m, kc = J.shape[1], J.shape[2]
     ke = extra.shape[2]
-    Mb[:, :] = 0.0
+    for r in range(Mb.shape[0]):
+        for c in range(Mb.shape[1]):
+            Mb[r, c] = 0.0
     for i in range(1, Mb.shape[0] // 6 + 1):
         o = 6 * (i - 1)
         for q in range(6):
@@ -592,7 +600,7 @@ def coupling(J, extra, has_extra):
     ``extra`` ``(B, 6, k)``."""
     B = J.shape[0]
     Mb = _coupling_work(J, extra, has_extra)
-    M = np.empty((B,) + Mb.shape)
+    M = np.empty((B, Mb.shape[0], Mb.shape[1]))
     for b in range(B):
         _coupling_row(J, extra, has_extra, b, M[b])
     return M
@@ -677,7 +685,9 @@ def project_limbs(tw, theta, g, rows, dx, TH, S, C, P3, J, P, vee, VN, cth, do_l
         if step:
             exp6(dx[i, n:], TH[i, n], S[i, n], C[i, n], P3[i, n], E, W, W2, V)
             mm4(E, g[b], G2)
-            g[b] = G2
+            for r in range(4):
+                for c in range(4):
+                    g[b, r, c] = G2[r, c]
         if not do_limbs:
             continue
         for l in range(m):
@@ -685,9 +695,7 @@ def project_limbs(tw, theta, g, rows, dx, TH, S, C, P3, J, P, vee, VN, cth, do_l
                 x = theta[b, l * kc + j]
                 for q in range(6):
                     xi[l, j, q] = tw[b, l, j, q] * x
-        th = TH[i, :n].reshape((m, kc))
-        _limb_row(tw[b], xi, th, S[i, :n].reshape((m, kc)), C[i, :n].reshape((m, kc)),
-                  P3[i, :n].reshape((m, kc)), J[i], gl, G, G2, E, W, W2, V)
+        _limb_row(tw[b], xi, TH[i], S[i], C[i], P3[i], J[i], gl, G, G2, E, W, W2, V)
         _rel_row(gl, g[b], P[i], vee[i], cth[i], G)
         for l in range(m):
             VN[i, l] = norm3(vee[i, l, 0], vee[i, l, 1], vee[i, l, 2])
@@ -717,7 +725,10 @@ def project_step(rows, J, P, vee, TH2, SN, TN, res, Jl, fresh, tol, rcond, dx, o
             big = max(big, a)
         res[b] = big
         if not (big >= tol):
-            Jl[b] = J[i]
+            for q in range(J.shape[1]):
+                for j in range(J.shape[2]):
+                    for c in range(6):
+                        Jl[b, q, j, c] = J[i, q, j, c]
             fresh[b] = True
             continue
         _newton_one(J[i], r, rcond, Gm, piv, y, dx[cnt])

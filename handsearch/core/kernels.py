@@ -332,7 +332,7 @@ def _exp_terms(xi: np.ndarray):
 
 def _limbs_compiled(k, tw, theta):
     xi = tw * theta[..., None]
-    return k(tw, xi, *_exp_terms(xi))
+    return k(tw, xi, *(a.reshape(len(tw), -1) for a in _exp_terms(xi)))
 
 
 def _residual_compiled(k, gl, g):
@@ -387,7 +387,8 @@ def _project_compiled(k, tw, theta, g, iters, tol):
 
 
 def _probe(kernels) -> bool:
-    """Both paths on a seeded random batch (angles from 1e-5 to 2 rad, every branch)."""
+    """Both paths on a seeded random batch (angles from 1e-5 to 2 rad, every branch), for
+    every kernel the screen calls (the others compile on first use; the tests compare them)."""
     k = kernels
     rng = np.random.default_rng(20261215)
     tw = rng.standard_normal((64, 3, 5, 6))
@@ -399,21 +400,16 @@ def _probe(kernels) -> bool:
     xi = rng.standard_normal((64, 6)) * np.logspace(-6, 0.2, 64)[:, None]
     Js = J0[:, :2].copy()
     Js[::5, 1] = Js[::5, 0]  # dependent closure equations
-    rs = rng.standard_normal((64, 12)) * np.logspace(-9, 0, 64)[:, None]
     return bool(np.array_equal(J, J0) and np.array_equal(gl, gl0)
-                and np.array_equal(k.newton_step(Js, rs, STEP_RCOND), newton_step_numpy(Js, rs))
-                and np.array_equal(k.kernel_projection(Js[:, 0].copy(), rs[:, :6].copy(), 1e-7),
-                                   kernel_projection_numpy(Js[:, 0], rs[:, :6], 1e-7))
                 and all(np.array_equal(x, y) for x, y in zip(k.row_basis(Js[:, 0].copy(), 1e-7),
                                                              row_basis_numpy(Js[:, 0], 1e-7)))
-                and np.array_equal(_residual_compiled(k.residual, gl, g), residual_numpy(gl, g))
                 and np.array_equal(_exp6_left_compiled(k.exp6_left, xi, g), exp6_left_numpy(xi, g))
                 and _probe_fused(k, rng, tw, Js))
 
 
 def _probe_fused(k, rng, tw, Js) -> bool:
-    """The fused kernels (projection, coupling, its ranks and kernel, distances) against
-    the numpy path on the probe's batch."""
+    """The fused kernels (projection, the ranks and kernels of couplings, distances)
+    against the numpy path on the probe's batch."""
     theta = rng.standard_normal((64, 15)) * 0.2
     g = exp6_batch(rng.standard_normal((64, 6)) * 0.05)
     same = all(np.array_equal(a, b) for a, b in zip(_project_compiled(k.project, tw, theta, g, 12, 1e-12),
@@ -426,9 +422,7 @@ def _probe_fused(k, rng, tw, Js) -> bool:
     k.coupling_qr_ranks(Js, ext, True, 1e-7, 1e3, r2, s2, c2)
     z = rng.standard_normal((64, Js.shape[1] * Js.shape[2]))
     P = rng.standard_normal((64, 7, 3))
-    return bool(same and np.array_equal(k.coupling(Js, np.zeros((64, 6, 0)), False), M)
-                and np.array_equal(k.coupling(Js, ext, True), Me)
-                and np.array_equal(r, r2) and np.array_equal(s, s2) and np.array_equal(c, c2)
+    return bool(same and np.array_equal(r, r2) and np.array_equal(s, s2) and np.array_equal(c, c2)
                 and np.array_equal(k.coupling_kernel_projection(Js, z, 1e-7), kernel_projection_numpy(M, z, 1e-7))
                 and np.array_equal(k.max_distance(P), max_distance_numpy(P)))
 

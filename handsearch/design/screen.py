@@ -189,10 +189,6 @@ def _closure(J: np.ndarray) -> np.ndarray:
     return A
 
 
-def _residual(gl: np.ndarray, g: np.ndarray) -> np.ndarray:
-    return kernels.residual(gl, g)
-
-
 def _project(tw, theta, g, iters=NEWTON_ITERS):
     """Batched Newton projection onto the closure manifold (:func:`handsearch.core.kernels.project`):
     θ, g, residual, and the limb Jacobians at the returned θ with the rows where they are
