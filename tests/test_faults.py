@@ -73,7 +73,7 @@ def test_a_full_disk_keeps_the_checkpoints(tmp_path, capsys, monkeypatch):
     real = Path.write_text
 
     def full(self, *a, **k):
-        if self.name == "ranked.csv.tmp":
+        if self.name.startswith("ranked.csv.") and self.name.endswith(".tmp"):
             real(self, "partial", encoding="utf-8")  # a write that dies half way
             raise OSError(28, "No space left on device")
         return real(self, *a, **k)
@@ -131,3 +131,27 @@ def test_sigkill_at_several_moments_then_rerun_gives_the_same_tables(tmp_path):
     assert (again / "ranked.csv").read_bytes() == (clean / "ranked.csv").read_bytes()
     for h in sorted((clean / "hands").glob("*.yaml")):
         assert (again / "hands" / h.name).read_text() == h.read_text()
+
+
+def test_two_writers_of_one_file_do_not_collide(tmp_path):
+    """Each writer renames its own temporary file: two processes writing the same output at
+    once (workers of one shared study) both succeed, and the file is one of theirs, whole."""
+    import multiprocessing as mp
+
+    target = tmp_path / "ranked.csv"
+    ctx = mp.get_context("fork")
+    procs = [ctx.Process(target=_write_many, args=(target, c)) for c in "ab"]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(60)
+    assert [p.exitcode for p in procs] == [0, 0]
+    assert target.read_text() in ("a" * 100_000, "b" * 100_000)
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def _write_many(target, c):
+    from handsearch.core.files import atomic_write
+
+    for _ in range(200):
+        atomic_write(target, c * 100_000)

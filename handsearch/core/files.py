@@ -14,6 +14,7 @@ Examples
 from __future__ import annotations
 
 import os
+import secrets
 from collections.abc import Callable
 from pathlib import Path
 
@@ -38,10 +39,13 @@ def ensure_dir(path: Path) -> Path:
 
 def _atomic(path: Path, write: Callable[[Path], object]) -> None:
     """``write(tmp)`` then rename ``tmp`` to ``path``; on any OS error the temporary file is
-    removed, ``path`` keeps its old content, and an :class:`OutputError` says why."""
+    removed, ``path`` keeps its old content, and an :class:`OutputError` says why.  Of two
+    processes writing ``path`` at once, the last rename wins; neither fails."""
     path = Path(path)
     ensure_dir(path.parent)
-    tmp = path.with_name(path.name + ".tmp")
+    # a temporary name of this writer's own: two processes writing the same file (workers
+    # of one shared study) must not rename each other's half-written file
+    tmp = path.with_name(f"{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
     try:
         write(tmp)
         os.replace(tmp, path)
