@@ -317,6 +317,11 @@ def _qr_one(Mb, rank_tol, guard, A, nrm, Rinv):
     return k, ok, ok and rest * guard < tol_lo and lower > guard * tol_hi
 
 
+@jit
+def _qr_work(r, c):  # scratch of _qr_one: A transposed (columns contiguous), norms, R₁₁⁻¹
+    return np.empty((c, r)), np.empty(c), np.empty((min(r, c), min(r, c)))
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def qr_ranks(M, rank_tol, guard, out, sure, clear):
     """Ranks of stacked matrices ``M`` ``(B, r, c)`` by Householder QR with column pivoting,
@@ -327,9 +332,7 @@ def qr_ranks(M, rank_tol, guard, out, sure, clear):
     asks the SVD there); ``clear[b]`` where they put every singular value more than
     ``guard`` times away from the tolerance."""
     B, r, c = M.shape
-    A = np.empty((c, r))  # transposed: A[j, i] is entry (i, j), so columns are contiguous
-    nrm = np.empty(c)
-    Rinv = np.empty((min(r, c), min(r, c)))
+    A, nrm, Rinv = _qr_work(r, c)
     for b in range(B):
         out[b], sure[b], clear[b] = _qr_one(M[b], rank_tol, guard, A, nrm, Rinv)
 
@@ -340,10 +343,7 @@ def coupling_qr_ranks(J, extra, has_extra, rank_tol, guard, out, sure, clear):
     turn (not the whole stack)."""
     B = J.shape[0]
     Mb = _coupling_work(J, extra, has_extra)
-    r, c = Mb.shape
-    A = np.empty((c, r))
-    nrm = np.empty(c)
-    Rinv = np.empty((min(r, c), min(r, c)))
+    A, nrm, Rinv = _qr_work(Mb.shape[0], Mb.shape[1])
     for b in range(B):
         _coupling_row(J, extra, has_extra, b, Mb)
         out[b], sure[b], clear[b] = _qr_one(Mb, rank_tol, guard, A, nrm, Rinv)

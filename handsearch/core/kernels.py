@@ -50,6 +50,7 @@ from handsearch.core.batched import adjoint_apply_batch, exp6_batch, inv_batch, 
 
 __all__ = [
     "STEP_RCOND",
+    "closure_matrix",
     "compiled",
     "coupling",
     "coupling_kernel_projection",
@@ -107,6 +108,18 @@ def exp6_left_numpy(xi: np.ndarray, g: np.ndarray) -> np.ndarray:
 STEP_RCOND = 1e-12
 
 
+def closure_matrix(J: np.ndarray) -> np.ndarray:
+    """``A = [blockdiag(Jᵢᵀ) | −I …]`` ``(B, 6m, m·KC + 6)`` of limb Jacobians ``J``
+    ``(B, m, KC, 6)``: the closure equations' matrix in the limbs' coordinates and the
+    object's twist."""
+    B, m, kc, _ = J.shape
+    A = np.zeros((B, 6 * m, m * kc + 6))
+    for i in range(m):
+        A[:, 6 * i : 6 * i + 6, i * kc : (i + 1) * kc] = np.swapaxes(J[:, i], -1, -2)
+        A[:, 6 * i : 6 * i + 6, m * kc :] = -np.eye(6)
+    return A
+
+
 def newton_step_numpy(J: np.ndarray, r: np.ndarray, rcond: float = STEP_RCOND) -> np.ndarray:
     """Newton steps ``dx`` ``(R, n + 6)`` of the closure equations from limb Jacobians ``J``
     ``(R, m, KC, 6)`` and residuals ``r`` ``(R, 6m)``.
@@ -124,10 +137,7 @@ def newton_step_numpy(J: np.ndarray, r: np.ndarray, rcond: float = STEP_RCOND) -
     R, m, kc, _ = J.shape
     n = m * kc
     N, M = n + 6, 6 * m
-    A = np.zeros((R, M, N))
-    for i in range(m):
-        A[:, 6 * i : 6 * i + 6, i * kc : (i + 1) * kc] = np.swapaxes(J[:, i], -1, -2)
-        A[:, 6 * i : 6 * i + 6, n:] = -np.eye(6)
+    A = closure_matrix(J)
     G = np.zeros((R, M, M))
     for k in range(N):
         G += A[:, :, k, None] * A[:, None, :, k]
@@ -364,25 +374,26 @@ def _project_compiled(k, tw, theta, g, iters, tol):
     out_dx, out_rows = np.empty((B, n + 6)), np.empty(B, np.int64)
     rows = np.arange(B)
     dx = out_dx[:0]
-    for _ in range(iters):
+
+    def advance(rows, dx, do_limbs):  # θ and g stepped by dx; with do_limbs, the limbs there
         R = len(rows)
-        if R == 0:
-            break
         angles(tw, theta, rows, dx, TH[:R], T[:R])
         t = T[:R]
         limbs_(tw, theta, g, rows, dx, TH[:R], np.sin(t), np.cos(t), t**3, J[:R], P[:R], vee[:R], VN[:R],
-               cth[:R], True)
+               cth[:R], do_limbs)
+        return R
+
+    for _ in range(iters):
+        if len(rows) == 0:
+            break
+        R = advance(rows, dx, True)
         th2 = np.arctan2(VN[:R], cth[:R])
         t2 = np.where(th2 < 1e-3, 1.0, th2)
         cnt = step(rows, J[:R], P[:R], vee[:R], th2, np.sin(t2), np.tan(t2 / 2), res, Jl, fresh, tol,
                    STEP_RCOND, out_dx, out_rows)
         rows, dx = out_rows[:cnt].copy(), out_dx[:cnt].copy()
     if len(dx):  # the last iteration's step
-        R = len(rows)
-        angles(tw, theta, rows, dx, TH[:R], T[:R])
-        t = T[:R]
-        limbs_(tw, theta, g, rows, dx, TH[:R], np.sin(t), np.cos(t), t**3, J[:R], P[:R], vee[:R], VN[:R],
-               cth[:R], False)
+        advance(rows, dx, False)
     return theta, g, res, Jl, fresh
 
 

@@ -181,12 +181,7 @@ def _limbs(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _closure(J: np.ndarray) -> np.ndarray:
-    B, m, kc, _ = J.shape
-    A = np.zeros((B, 6 * m, m * kc + 6))
-    for i in range(m):
-        A[:, 6 * i : 6 * i + 6, i * kc : (i + 1) * kc] = np.swapaxes(J[:, i], -1, -2)
-        A[:, 6 * i : 6 * i + 6, m * kc :] = -np.eye(6)
-    return A
+    return kernels.closure_matrix(J)
 
 
 def _project(tw, theta, g, iters=NEWTON_ITERS):
@@ -201,11 +196,6 @@ def _project(tw, theta, g, iters=NEWTON_ITERS):
     overconstrained hand has) and can drag Newton onto another branch.
     """
     return kernels.project(tw, theta, g, iters, NEWTON_TOL)
-
-
-def _cols(J: np.ndarray) -> list[np.ndarray]:
-    """Limb Jacobians as column blocks ``(B, 6, KC)``."""
-    return [np.swapaxes(J[:, i], -1, -2) for i in range(J.shape[1])]
 
 
 def _intersection(J: np.ndarray, rJ: np.ndarray, extra: np.ndarray | None = None, r_extra=0) -> np.ndarray:
@@ -279,13 +269,12 @@ def _kernel_step(J, valid, z, m, kc):
     row's standard normal draws ``z`` ``(B, m·kc)`` projected on the kernel of the limbs'
     coupling, scaled to length ``STEP``."""
     B = len(J)
-    blocks = _cols(J)
     n = m * kc
     # z projected on the kernel: the step depends on the kernel only, not on the basis a
     # factorization would pick inside it (arbitrary within a repeated singular value)
     th = z if m == 1 else kernels.coupling_kernel_projection(J, z, RANK_TOL)
     th = th * valid.reshape(B, n)
-    delta = (blocks[0] @ th[:, :kc, None])[..., 0]
+    delta = (np.swapaxes(J[:, 0], -1, -2) @ th[:, :kc, None])[..., 0]  # X₁ θ₁
     d = np.concatenate([th, delta], 1)
     nrm = np.linalg.norm(d, axis=1)
     return d * np.where(nrm > 1e-300, STEP / np.maximum(nrm, 1e-300), 0.0)[:, None]
