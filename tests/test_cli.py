@@ -92,6 +92,15 @@ def test_bench_bad_space_file(capfd):
     assert "no/such/space.yaml: file not found" in capfd.readouterr().err
 
 
+@pytest.mark.parametrize("args,say", [(["--layouts", "-3", "search_spaces/two_finger.yaml"], "--layouts must be >= 1, got -3"),
+                                      (["--repeat", "0", "search_spaces/two_finger.yaml"], "--repeat must be >= 1, got 0"),
+                                      (["--agree", "0", "--quick"], "--agree must be >= 1, got 0")])
+def test_bench_bad_counts(args, say, capfd):
+    assert main(["bench", *args]) == 2
+    err = capfd.readouterr().err
+    assert err.count("\n") == 1 and say in err
+
+
 def test_enumerate_bad_space_file(tmp_path, capsys):
     p = tmp_path / "space.yaml"
     p.write_text("name: s\nfingers: 2\npalm: {bases: {pattern: opposed, radius: 30}}\nfinger: {topologies: [RQ], axes: [y], length: 40, contact: {radius: 15, height: 60}}\n")

@@ -53,6 +53,7 @@ from handsearch.design import generate
 from handsearch.design.screen import choice_arrays, screen
 from handsearch.design.space import load_space
 from handsearch.engine import numeric
+from handsearch.errors import HandsearchError
 
 __all__ = ["BASELINES", "add_parser", "agreement", "main", "pinocchio_rate", "run", "screen_rate"]
 
@@ -365,6 +366,10 @@ _ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def run(args) -> int:
+    bad = [f"--{k} must be >= 1, got {v}" for k, v in (("layouts", args.layouts), ("repeat", args.repeat),
+                                                      ("agree", args.agree)) if v is not None and v < 1]
+    if bad:  # before any work, and before a child process is started
+        raise HandsearchError(bad[0])
     if any(os.environ.get(v) != "1" for v in _ONE_THREAD):
         # "per core" must mean one core: BLAS threads are fixed at import, so measure in a
         # child process whose BLAS runs single-threaded
