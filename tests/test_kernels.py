@@ -1,7 +1,13 @@
 """The compiled kernels give the numpy path's floats bit for bit, and ranks by pivoted QR
 give the SVD rule's ranks."""
 
+import json
+import os
+import subprocess
+import sys
+
 import numpy as np
+import pandas as pd
 import pytest
 
 from handsearch.core import kernels, linalg
@@ -147,6 +153,23 @@ def test_newton_step_is_the_pseudo_inverse_step_where_the_equations_are_consiste
     assert np.array_equal(dx, kernels.newton_step_numpy(J, r))
 
 
+@needs_kernels
+def test_newton_steps_agree_on_ties_and_ranks_that_end_at_every_step():
+    """Batches mixing full-rank rows with rows whose factorization stops early (a limb
+    repeated, a direction lost to within the tolerance), and exact ties between pivots:
+    the numpy path's permutation bookkeeping gives the compiled kernel's floats."""
+    rng = np.random.default_rng(12)
+    for m, kc in ((2, 5), (3, 4)):
+        J = np.round(rng.standard_normal((600, m, kc, 6)), 1)  # short decimals: exact ties
+        J[::4, 1] = J[::4, 0]
+        J[1::4, :, :, 2] = 0.0
+        J[2::4, 0, 0] *= 1e-7  # pivots near rcond
+        r = rng.standard_normal((600, 6 * m))
+        J[5::37, 0, 1, 1], J[6::41, -1, 2, 3], r[7::43, 0] = np.nan, np.inf, np.inf  # and garbage in
+        with np.errstate(invalid="ignore"):
+            assert np.array_equal(kernels.newton_step(J, r), kernels.newton_step_numpy(J, r), equal_nan=True)
+
+
 def test_kernel_projection_is_the_orthogonal_projection():
     rng = np.random.default_rng(8)
     M = rng.standard_normal((400, 12, 21))
@@ -237,3 +260,98 @@ def test_max_distance():
     d = kernels.max_distance(P)
     assert np.array_equal(d, kernels.max_distance_numpy(P), equal_nan=True)
     assert np.isnan(d[3]) and np.allclose(d[0], max(np.linalg.norm(a - b) for a in P[0] for b in P[0]))
+
+
+# ------------------------------------------------------- the same floats under every BLAS kernel
+#: OpenBLAS core types for x86-64 (a DYNAMIC_ARCH build maps each to one of its kernel sets:
+#: scipy-openblas 0.3.31 runs Prescott's, Nehalem's, Sandybridge's, Haswell's (also for Zen)
+#: or SkylakeX's); the screen's floats must not depend on which
+CORETYPES = ("Prescott", "Nehalem", "Sandybridge", "Haswell", "Zen", "SkylakeX")
+#: numpy's dispatched SIMD targets above AVX2 switched off: the vectorised sin, cos, … an
+#: AVX2-only CPU runs
+AVX2_ONLY = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
+
+
+def _child(code: str, **env) -> str:
+    """``python -c code`` with ``env`` (one BLAS thread); its stdout, or the test fails with its stderr."""
+    full = {**os.environ, "OPENBLAS_NUM_THREADS": "1", **env}
+    full.pop("HANDSEARCH_KERNELS", None)
+    p = subprocess.run([sys.executable, "-c", code], env=full, capture_output=True, text=True, timeout=900,
+                       check=False)
+    assert p.returncode == 0, p.stderr[-2000:]
+    return p.stdout
+
+
+_STATUS_CODE = """
+import json
+from handsearch.core import kernels
+from handsearch.cli.bench import blas
+print(json.dumps({"status": kernels.status(), "blas": blas()}))
+"""
+
+
+@pytest.mark.parametrize("core", CORETYPES)
+def test_the_kernels_run_under_every_blas_kernel(core):
+    """``kernels.status()`` is ``compiled`` whichever kernels OpenBLAS runs: the compiled
+    path agrees bit for bit with a numpy path that calls no BLAS."""
+    pytest.importorskip("numba")
+    got = json.loads(_child(_STATUS_CODE, OPENBLAS_CORETYPE=core))
+    assert got["status"] == "compiled", (core, got)
+
+
+def test_the_core_types_select_different_blas_kernels():
+    """The test above is no test unless the core types really change OpenBLAS's kernels."""
+    names = {json.loads(_child(_STATUS_CODE, OPENBLAS_CORETYPE=c))["blas"] for c in ("Sandybridge", "Haswell")}
+    if not all("kernels" in n for n in names):
+        pytest.skip(f"not an OpenBLAS that reports its kernels: {names}")
+    assert len(names) == 2, names
+
+
+_SCREEN_CODE = """
+import sys
+import numpy as np
+from handsearch.design import generate, score
+from handsearch.design.screen import screen
+from handsearch.design.space import load_space
+cat = generate.catalog(load_space("search_spaces/two_finger.yaml"))
+out = {}
+for f, L in generate.sample_layouts(cat, 2500, 5).items():
+    L = np.unique(L, axis=0)
+    r = screen(cat, L, seed=1)
+    for name in r.__dataclass_fields__:
+        out[name] = getattr(r, name)
+    score.screen_table(cat, L, r).to_parquet(sys.argv[1] + ".parquet")
+np.savez(sys.argv[1], **out)
+"""
+
+#: the screen's figures (its columns of a ranked table)
+_FIGURES = ["object_dof", "controllable_dof", "uncontrollable_dof", "idle_dof", "n_actuators",
+            "primitives_met", "primitives", "reference_singular", "dexterity", "ref_object_dof",
+            "ref_uncontrollable_dof", "ref_idle_dof", "converged", "actuated"]
+
+
+def test_figures_are_the_same_under_every_blas_kernel(tmp_path):
+    """two_finger screened under OpenBLAS's SkylakeX and Haswell kernels, and as on an
+    AVX2-only CPU (numpy's AVX-512 loops off too), in subprocesses: every figure column of
+    the table is the same on every row not flagged ``ill_conditioned``; under another BLAS
+    kernel alone, so is every float of the walk (it calls no BLAS).  Only the dexterity's
+    SVD (LAPACK) rounds otherwise, by ulps, below the table's six digits."""
+    runs = {"skylakex": {"OPENBLAS_CORETYPE": "SkylakeX"}, "haswell": {"OPENBLAS_CORETYPE": "Haswell"},
+            "avx2": {"OPENBLAS_CORETYPE": "Haswell", **AVX2_ONLY}}
+    got = {}
+    for name, env in runs.items():
+        _child(_SCREEN_CODE.replace("sys.argv[1]", repr(str(tmp_path / name))), **env)
+        got[name] = (np.load(tmp_path / f"{name}.npz"), pd.read_parquet(tmp_path / f"{name}.parquet"))
+    ref, ref_df = got["skylakex"]
+    ok = ~ref["ill_conditioned"]
+    assert ok.mean() > 0.8 and len(ok) > 1000
+    for name, (r, df) in got.items():
+        assert np.array_equal(r["ill_conditioned"][ok], ref["ill_conditioned"][ok]), name
+        for col in _FIGURES:
+            assert df[col][ok].tolist() == ref_df[col][ok].tolist(), (name, col)
+        d = np.abs(r["dexterity"] - ref["dexterity"]) / np.maximum(ref["dexterity"], 1e-300)
+        assert d.max() < 1e-13, name
+    r = got["haswell"][0]
+    for field in ref.files:
+        if field != "dexterity":
+            assert np.array_equal(r[field], ref[field]), field

@@ -58,11 +58,24 @@ def test_batched_exp_log_match_screws():
         assert np.allclose(batched.log6_batch(g[k][None])[0], screws.log6(g[k]), atol=1e-9)
 
 
+def _entrywise_mm(A, B):
+    """``A @ B`` entry by entry, each sum in index order (the order the screen defines:
+    no BLAS, whose order depends on the CPU)."""
+    C = np.empty(np.broadcast_shapes(A.shape[:-2], B.shape[:-2]) + (A.shape[-2], B.shape[-1]))
+    for i in range(A.shape[-2]):
+        for j in range(B.shape[-1]):
+            s = A[..., i, 0] * B[..., 0, j]
+            for k in range(1, A.shape[-1]):
+                s = s + A[..., i, k] * B[..., k, j]
+            C[..., i, j] = s
+    return C
+
+
 def _cross_adjoint(g, xi):
     """``Ad(g) ξ`` as first written (np.cross, concatenate): the kernels must give its bits."""
     R, p = g[..., :3, :3], g[..., :3, 3]
-    w = (R @ xi[..., :3, None])[..., 0]
-    return np.concatenate([w, np.cross(p, w) + (R @ xi[..., 3:, None])[..., 0]], -1)
+    w = _entrywise_mm(R, xi[..., :3, None])[..., 0]
+    return np.concatenate([w, np.cross(p, w) + _entrywise_mm(R, xi[..., 3:, None])[..., 0]], -1)
 
 
 def _stack_hat(w):
@@ -85,7 +98,7 @@ def test_batched_kernels_bit_identical_to_plain_numpy():
     J_ref = np.empty_like(tw)
     for j in range(5):
         J_ref[:, :, j] = _cross_adjoint(g_ref, tw[:, :, j])
-        g_ref = g_ref @ E[:, :, j]
+        g_ref = _entrywise_mm(g_ref, E[:, :, j])
     assert np.array_equal(J, J_ref) and np.array_equal(g, g_ref)
     w = rng.standard_normal((7, 4, 3))
     assert np.array_equal(batched._hat(w), _stack_hat(w))

@@ -61,15 +61,18 @@ TWO = "search_spaces/two_finger.yaml"
 THREE = "search_spaces/three_finger.yaml"
 SPACES = (TWO, "search_spaces/quickstart.yaml", THREE)
 
-#: the issue's "now" and "target" figures (rates in layouts/s, times in s, memory in MB)
+#: the figures before issue 17 (``"now"``: fddce7e on a CPU whose OpenBLAS runs its Haswell
+#: kernels, where the screen fell back to the numpy path) and its targets (rates in
+#: layouts/s, times in s, memory in MB)
 BASELINES = {
-    "three_finger_budget_layouts_per_s_per_core": (30, 3000),
-    "two_finger_layouts_per_s_per_core": (2400, 10000),
-    "enumerate_two_finger_jobs2_s": (105, 20),
-    "enumerate_three_finger_jobs2_s": (360, 30),
-    "peak_rss_mb": (24000, 1500),
+    "three_finger_budget_layouts_per_s_per_core": (1027, 3500),
+    "two_finger_layouts_per_s_per_core": (1326, 12000),
+    "enumerate_two_finger_jobs2_s": (None, 15),
+    "enumerate_three_finger_jobs2_s": (None, 30),
+    "peak_rss_mb": (None, 1500),
     "speedup_jobs2_over_jobs1": (None, 1.7),
-    "ratio_vs_pinocchio": (None, 10),
+    "ratio_vs_pinocchio": (1.18, 10),
+    "two_finger_numpy_layouts_per_s_per_core": (1326, 2000),
 }
 
 
@@ -89,7 +92,7 @@ def screen_rate(space: str, layouts: int = 4096, repeat: int = 3, seed: int = 0)
     """Best-of-``repeat`` screen rate (generic configurations) in layouts/s."""
     cat = generate.catalog(load_space(space))
     L = _layouts(cat, layouts, seed)
-    screen(cat, L[: min(8, len(L))], seed=seed)  # warm caches (choice arrays)
+    screen(cat, L[: min(64, len(L))], seed=seed)  # warm caches (choice arrays, the kernels' first calls)
     best = np.inf
     for _ in range(repeat):
         t = time.perf_counter()
@@ -98,6 +101,18 @@ def screen_rate(space: str, layouts: int = 4096, repeat: int = 3, seed: int = 0)
     lapack = _lapack_seconds(lambda: screen(cat, L, seed=seed))
     return {"space": space, "layouts": len(L), "rate": len(L) / best, "lapack_s": lapack,
             "lapack_share": lapack / best, "lapack_ceiling": len(L) / lapack if lapack else None}
+
+
+def _numpy_rate(space: str, layouts: int, seed: int) -> dict:
+    """:func:`screen_rate` on the numpy path (``HANDSEARCH_KERNELS=numpy``, a child process:
+    the path is chosen once per process)."""
+    env = {**os.environ, "HANDSEARCH_KERNELS": "numpy"}
+    cmd = [sys.executable, "-m", "handsearch", "bench", space, "--layouts", str(layouts), "--repeat", "2",
+           "--seed", str(seed), "--json"]
+    p = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
+    if p.returncode:
+        raise HandsearchError(f"bench {space} on the numpy path failed: {p.stderr.strip().splitlines()[-1:]}")
+    return json.loads(p.stdout)
 
 
 def _lapack_seconds(fn) -> float:
@@ -163,7 +178,7 @@ def pinocchio_rate(space: str = TWO, layouts: int = 200, seed: int = 0, repeat: 
     cat = generate.catalog(load_space(space))
     ca = choice_arrays(cat)
     L = _layouts(cat, layouts, seed)
-    screen(cat, L[:8], seed=seed)
+    screen(cat, L[:64], seed=seed)
     t = time.perf_counter()
     r = screen(cat, L, seed=seed)
     t_screen = time.perf_counter() - t
@@ -252,6 +267,30 @@ def _machine() -> str:
     return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}, load average {load}"
 
 
+def blas() -> str:
+    """numpy's BLAS and, for OpenBLAS, the kernels it runs here (``OPENBLAS_CORETYPE``
+    chooses them: the screen's floats must not depend on it)."""
+    import ctypes
+    import glob
+
+    try:
+        cfg = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+        name = f"{cfg.get('name', '?')} {cfg.get('version', '')}".strip()
+    except Exception:  # noqa: BLE001 - an older numpy: the name is enough
+        name = "unknown BLAS"
+    libs = glob.glob(str(Path(np.__file__).parent.parent / "numpy.libs" / "libscipy_openblas*.so*"))
+    for lib in libs:
+        try:
+            dll = ctypes.CDLL(lib)
+            fn = next(getattr(dll, f) for f in ("scipy_openblas_get_corename64_", "scipy_openblas_get_corename",
+                                                 "openblas_get_corename") if hasattr(dll, f))
+        except (OSError, StopIteration):
+            continue
+        fn.restype = ctypes.c_char_p
+        return f"{name}, {fn().decode()} kernels"
+    return name
+
+
 def _peak_rss_mb() -> float:
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
@@ -260,15 +299,21 @@ def _peak_rss_mb() -> float:
 
 def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
     """Every figure of the table (see the module docstring) as one dict."""
-    n2, n3, npin = (1024, 256, 30) if quick else (4096, 2048, 200)
+    # --quick times the screen on the same samples as the full run (a smaller batch screens
+    # slower per layout: its fixed costs weigh more), so its rates are the full run's
+    n2, n3, npin = 4096, 2048, (50 if quick else 200)
     agree = (20 if quick else 2000) if agree is None else agree
-    out: dict = {"machine": _machine(), "quick": quick, "kernels": kernels.status()}
-    r2 = screen_rate(TWO, n2, 1 if quick else 3, seed)
-    r3 = screen_rate(THREE, n3, 1 if quick else 2, seed)
+    out: dict = {"machine": _machine(), "blas": blas(), "quick": quick, "kernels": kernels.path(),
+                 "kernels_status": kernels.status()}
+    r2 = screen_rate(TWO, n2, 3, seed)
+    r3 = screen_rate(THREE, n3, 2, seed)
     out["two_finger_layouts_per_s_per_core"] = r2["rate"]
     out["three_finger_budget_layouts_per_s_per_core"] = r3["rate"]
     out["screen_samples"] = [r2, r3]
-    pin = pinocchio_rate(TWO, npin, seed, 1 if quick else 3)
+    rn = _numpy_rate(TWO, n2, seed)
+    out["two_finger_numpy_layouts_per_s_per_core"] = rn["rate"]
+    out["numpy_slowdown"] = r2["rate"] / rn["rate"]
+    pin = pinocchio_rate(TWO, npin, seed, 2 if quick else 3)
     out["pinocchio_layouts_per_s"] = pin["rate"]
     out["ratio_vs_pinocchio"] = r2["rate"] / pin["rate"]
     out["pinocchio_agrees"] = pin["agree"] == pin["checked"]
@@ -307,8 +352,9 @@ def _table(r: dict) -> list[str]:
         ("peak RSS, this run and its enumerations (MB)", "peak_rss_mb", "le"),
         ("speed-up of --jobs 2 over --jobs 1", "speedup_jobs2_over_jobs1", "ge"),
         ("screen vs per-layout Pinocchio, same figures (ratio)", "ratio_vs_pinocchio", "ge"),
+        ("two-finger screen, numpy path (layouts/s/core)", "two_finger_numpy_layouts_per_s_per_core", "ge"),
     ]
-    out = [f"machine: {r['machine']}", f"screen kernels: {r['kernels']}",
+    out = [f"machine: {r['machine']}; {r['blas']}", f"screen kernels: {r['kernels_status']}",
            f"{'figure':60s} {'measured':>10s} {'baseline':>9s} {'ratio':>8s} {'target':>8s}  met"]
     for label, key, sense in rows:
         now, target = BASELINES[key]
@@ -328,6 +374,9 @@ def _table(r: dict) -> list[str]:
         out.append(f"{x['space']}: {x['layouts']} layouts (seeded uniform sample); LAPACK's SVD and eigh take "
                    f"{100 * x['lapack_share']:.0f} % of the screen, {1e6 * x['lapack_s'] / x['layouts']:.0f} us "
                    f"per layout (alone they would allow {x['lapack_ceiling']:.0f} layouts/s)")
+    if r.get("numpy_slowdown"):
+        out.append(f"the compiled kernels screen two_finger {r['numpy_slowdown']:.1f}x as fast as the numpy path "
+                   "(HANDSEARCH_KERNELS=numpy), with the same floats")
     runs = r.get("enumerate_two_finger_runs_s")
     if runs:
         out.append("enumerate two_finger runs (s, best kept): --jobs 1 " + ", ".join(f"{x:.1f}" for x in runs["jobs1"])
@@ -381,16 +430,18 @@ def run(args) -> int:
         cmd += ["--json"] if args.json else []
         cmd += ["--agree", str(args.agree)] if args.agree is not None else []
         return subprocess.run(cmd, env=env, check=False).returncode
+    if kernels.fallback_notice():
+        print(kernels.fallback_notice(), file=sys.stderr)
     if args.space is not None:
         load_space(args.space)  # bad input: one line and exit 2, before any work
         r = screen_rate(args.space, args.layouts, args.repeat, args.seed)
         r["peak_rss_mb"] = _peak_rss_mb()
-        r["kernels"] = kernels.status()
+        r["kernels"], r["kernels_status"], r["blas"] = kernels.path(), kernels.status(), blas()
         if args.json:
             print(json.dumps(r, indent=2))
         else:
             print(f"{r['space']}: {r['layouts']} layouts per batch (a seeded uniform sample), one core "
-                  f"(BLAS single-threaded), screen kernels: {r['kernels']}")
+                  f"(BLAS single-threaded: {r['blas']}), screen kernels: {r['kernels_status']}")
             print(f"  screen with generic-configuration walk  {r['rate']:10.0f} layouts/s")
             print(f"  of which LAPACK (SVD, eigh)             {100 * r['lapack_share']:10.0f} %  "
                   f"({1e6 * r['lapack_s'] / r['layouts']:.0f} us per layout)")

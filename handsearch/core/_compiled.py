@@ -1,8 +1,11 @@
 """The numba kernels of :mod:`handsearch.core.kernels` (imported only by it, on first use).
 
-Each performs numpy's operations in numpy's order, the 3×3 and 4×4 products in the order
-this machine's BLAS sums them; :mod:`handsearch.core.kernels` checks that before it uses
-them.  Compiled once and cached beside this file (``__pycache__``).
+Each performs the numpy path's operations in its order: the small products as
+:func:`handsearch.core.batched.mm` and :func:`~handsearch.core.batched.mv` write them
+(every sum in index order, one rounding per multiplication and per addition, no fused
+multiply-add), so the floats are the same on every CPU; :mod:`handsearch.core.kernels`
+checks that before it uses them.  Without ``fastmath`` LLVM neither reorders nor fuses
+floating-point operations.  Compiled once and cached beside this file (``__pycache__``).
 
 The small helpers of the row loops (3×3 and 4×4 products, exp, norms) are inlined
 (``inline``): called, each passed its arrays as reference-counted structures, which took
@@ -15,49 +18,26 @@ of a check before every division.
 
 import numba as nb
 import numpy as np
-from llvmlite import ir
-from numba import types
-from numba.extending import intrinsic
-
-
-@intrinsic
-def fma(typingctx, a, b, c):  # one rounding, as BLAS's fused multiply-add
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        d = ir.DoubleType()
-        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
-        return builder.call(fn, args)
-
-    return sig, codegen
-
 
 jit = nb.njit(cache=True, nogil=True, error_model="numpy")
 inline = nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")  # helpers of the row loops
 
 
 @inline
-def mm4(A, B, C):  # C = A @ B (4×4): BLAS sums k = 0..3 in one FMA chain
-    for i in range(4):
-        for j in range(4):
-            s = A[i, 0] * B[0, j]
-            s = fma(A[i, 1], B[1, j], s)
-            s = fma(A[i, 2], B[2, j], s)
-            C[i, j] = fma(A[i, 3], B[3, j], s)
-
-
-@inline
-def mm3(A, B, C):  # C = A @ B (3×3)
+def mm4(A, B, C):  # C = A B of displacements (4×4), as batched.mul_soa: R_A R_B, R_A p_B + p_A
     for i in range(3):
         for j in range(3):
-            s = A[i, 0] * B[0, j]
-            s = fma(A[i, 1], B[1, j], s)
-            C[i, j] = fma(A[i, 2], B[2, j], s)
+            C[i, j] = (A[i, 0] * B[0, j] + A[i, 1] * B[1, j]) + A[i, 2] * B[2, j]
+        C[i, 3] = ((A[i, 0] * B[0, 3] + A[i, 1] * B[1, 3]) + A[i, 2] * B[2, 3]) + A[i, 3]
+    C[3, 0] = 0.0
+    C[3, 1] = 0.0
+    C[3, 2] = 0.0
+    C[3, 3] = 1.0
 
 
 @inline
-def mv3(A, x0, x1, x2, i):  # (A @ x)[i], A row-major: BLAS's order 1, 0, 2
-    return fma(A[i, 2], x2, fma(A[i, 0], x0, A[i, 1] * x1))
+def mv3(A, x0, x1, x2, i):  # (A @ x)[i], as batched.mv
+    return (A[i, 0] * x0 + A[i, 1] * x1) + A[i, 2] * x2
 
 
 @inline
@@ -74,8 +54,22 @@ def hat(w0, w1, w2, W):
 
 
 @inline
+def hat2(w0, w1, w2, W2):  # hat(w) @ hat(w), written out as batched.exp_soa
+    q01, q02, q12 = w0 * w1, w0 * w2, w1 * w2
+    W2[0, 0] = -(w2 * w2) + -(w1 * w1)
+    W2[0, 1] = q01
+    W2[0, 2] = q02
+    W2[1, 0] = q01
+    W2[1, 1] = -(w2 * w2) + -(w0 * w0)
+    W2[1, 2] = q12
+    W2[2, 0] = q02
+    W2[2, 1] = q12
+    W2[2, 2] = -(w1 * w1) + -(w0 * w0)
+
+
+@inline
 def exp6(x, th, st, ct, t3, g, W, W2, V):
-    # batched.exp6_batch of one twist x; |ω| and its sin, cos and cube come from numpy
+    # batched.exp_soa of one twist x; |ω| and its sin, cos and cube come from numpy
     t2 = th * th
     if th < 1e-3:
         a = 1 - t2 / 6 + t2 * t2 / 120
@@ -86,12 +80,12 @@ def exp6(x, th, st, ct, t3, g, W, W2, V):
         b = (1 - ct) / t2
         c = (th - st) / t3
     hat(x[0], x[1], x[2], W)
-    mm3(W, W, W2)
+    hat2(x[0], x[1], x[2], W2)
     for i in range(3):
         for j in range(3):
             e = 1.0 if i == j else 0.0
-            g[i, j] = e + a * W[i, j] + b * W2[i, j]
-            V[i, j] = e + b * W[i, j] + c * W2[i, j]
+            g[i, j] = (e + a * W[i, j]) + b * W2[i, j]
+            V[i, j] = (e + b * W[i, j]) + c * W2[i, j]
     for i in range(3):
         g[i, 3] = mv3(V, x[3], x[4], x[5], i)
     g[3, 0] = 0.0
@@ -150,13 +144,11 @@ def limbs(tw, xi, th, st, ct, t3):
 @jit
 def _rel_row(gl, g, P, vee, cth, gi):
     """One layout of ``rel``: ``gᵢ g⁻¹`` into ``P`` ``(m, 4, 4)``, ``vee`` ``(m, 3)``, ``cth`` ``(m,)``."""
-    # g⁻¹ (batched.inv_batch: Rᵀ, −Rᵀp; the transposed product sums in index order)
+    # g⁻¹ (batched.inv_batch: Rᵀ, −Rᵀp)
     for r in range(3):
         for c in range(3):
             gi[r, c] = g[c, r]
-        s = g[0, r] * g[0, 3]
-        s = fma(g[1, r], g[1, 3], s)
-        gi[r, 3] = -fma(g[2, r], g[2, 3], s)
+        gi[r, 3] = -((g[0, r] * g[0, 3] + g[1, r] * g[1, 3]) + g[2, r] * g[2, 3])
         gi[3, r] = 0.0
     gi[3, 3] = 1.0
     for i in range(gl.shape[0]):
@@ -194,11 +186,11 @@ def _log6_row(P, vee, th, sn, tn, out, W, W2):
             k = (1 - (t / 2) / tn[i]) / t2
         w0, w1, w2 = f * vee[i, 0], f * vee[i, 1], f * vee[i, 2]
         hat(w0, w1, w2, W)
-        mm3(W, W, W2)
+        hat2(w0, w1, w2, W2)
         for r in range(3):
             for c in range(3):
                 e = 1.0 if r == c else 0.0
-                W2[r, c] = e - 0.5 * W[r, c] + k * W2[r, c]
+                W2[r, c] = (e - 0.5 * W[r, c]) + k * W2[r, c]
         o = 6 * i
         out[o] = w0
         out[o + 1] = w1
@@ -350,14 +342,15 @@ def coupling_qr_ranks(J, extra, has_extra, rank_tol, guard, out, sure, clear):
 
 
 @jit
-def _newton_one(Jb, rb, rcond, G, piv, y, out):
-    """One row of ``newton_step``: ``out`` ``(N,)`` from ``Jb`` ``(m, KC, 6)`` and ``rb`` ``(6m,)``.
+def _newton_one(Jb, rb, rcond, w, out):
+    """One row of ``newton_step``: ``out`` ``(N,)`` from ``Jb`` ``(m, KC, 6)`` and ``rb`` ``(6m,)``
+    (``w``: the scratch of :func:`_newton_work`).
 
-    ``A = [blockdiag(Jᵢᵀ) | −I …]`` is sparse: every sum of ``kernels.newton_step_numpy``
-    over a product with a zero factor of ``A`` is skipped here, and ``G = A Aᵀ`` (symmetric
-    in every step of the factorization) is kept in its lower triangle.  That gives its
-    floats: its sums start at +0 and add ±0 for those products, which leaves a sum unchanged
-    (or +0), and each entry of the triangle is computed as there."""
+    The operations of ``kernels.newton_step_numpy`` in its order.  ``A = [blockdiag(Jᵢᵀ) |
+    −I …]`` is sparse: every product with a zero factor of ``A`` is skipped (the numpy
+    path's sums add ±0 for them, which leaves a sum unchanged, or +0); factor columns are
+    computed for the equations not yet pivots only (the others are never read)."""
+    G, Lc, diag, dk, y, ye, order, used = w
     m, kc = Jb.shape[0], Jb.shape[1]
     n = m * kc
     M = 6 * m
@@ -365,9 +358,10 @@ def _newton_one(Jb, rb, rcond, G, piv, y, out):
     for bi in range(m):
         for a in range(6):
             i = 6 * bi + a
-            for bj in range(bi):
-                for c in range(6):
-                    G[i, 6 * bj + c] = 1.0 if a == c else 0.0
+            for bj in range(m):
+                if bj != bi:
+                    for c in range(6):
+                        G[i, 6 * bj + c] = 1.0 if a == c else 0.0
             for c in range(a + 1):
                 s = 0.0
                 for k in range(kc):
@@ -375,67 +369,66 @@ def _newton_one(Jb, rb, rcond, G, piv, y, out):
                 if a == c:
                     s += 1.0
                 G[i, 6 * bi + c] = s
-    for i in range(M):
-        piv[i] = i
+                G[6 * bi + c, i] = s
     dmax = 0.0
     for i in range(M):
-        dmax = max(dmax, G[i, i])
+        diag[i] = G[i, i]
+        used[i] = False
+        if G[i, i] > dmax:  # noqa: PLR1730 - NaN-blind, as numpy's fmax (max() is not)
+            dmax = G[i, i]
     tol = rcond * dmax
     k = 0
-    while k < M:  # Cholesky with diagonal pivoting, in place (lower triangle)
-        p = k
-        best = G[k, k]
-        for i in range(k + 1, M):
-            if G[i, i] > best:
-                best = G[i, i]
-                p = i
-        if best <= tol:
+    while k < M:  # Cholesky with diagonal pivoting, a column at a time (left-looking)
+        p = -1  # the largest remaining diagonal entry, ties to the lowest equation; NaN first
+        best = -np.inf
+        for i in range(M):
+            if not used[i]:
+                v = diag[i]
+                if np.isnan(v):
+                    best = v
+                    p = i
+                    break
+                if p < 0 or v > best:
+                    best = v
+                    p = i
+        if not (best > tol):
             break
-        if p != k:  # the symmetric swap of k and p, in the lower triangle
-            t = G[k, k]
-            G[k, k] = G[p, p]
-            G[p, p] = t
-            for c in range(k):
-                t = G[k, c]
-                G[k, c] = G[p, c]
-                G[p, c] = t
-            for c in range(k + 1, p):
-                t = G[c, k]
-                G[c, k] = G[p, c]
-                G[p, c] = t
-            for c in range(p + 1, M):
-                t = G[c, k]
-                G[c, k] = G[c, p]
-                G[c, p] = t
-            t = piv[k]
-            piv[k] = piv[p]
-            piv[p] = t
-        d = np.sqrt(G[k, k])
-        G[k, k] = d
-        for i in range(k + 1, M):
-            G[i, k] = G[i, k] / d
-        for i in range(k + 1, M):
-            gi = G[i, k]
-            for j in range(k + 1, i + 1):
-                G[i, j] = G[i, j] - gi * G[j, k]
+        used[p] = True
+        order[k] = p
+        d = np.sqrt(best)
+        dk[k] = d
+        for i in range(M):
+            if not used[i]:
+                s = 0.0
+                for q in range(k):
+                    s += Lc[q, i] * Lc[q, p]
+                Lc[k, i] = (G[i, p] - s) / d
+                diag[i] = diag[i] - Lc[k, i] * Lc[k, i]
         k += 1
-    for i in range(k):  # L y = r_p, then Lᵀ y = y
-        s = rb[piv[i]]
+    for i in range(k):  # L y = r_p, row by row
+        e = order[i]
+        s = rb[e]
         for q in range(i):
-            s = s - G[i, q] * y[q]
-        y[i] = s / G[i, i]
-    for i in range(k - 1, -1, -1):
-        s = y[i]
-        for q in range(i + 1, k):
-            s = s - G[q, i] * y[q]
-        y[i] = s / G[i, i]
-    # −A_pᵀ y: a limb's columns meet its block's rows; column n + q the rows ≡ q (mod 6)
+            s = s - Lc[q, e] * y[q]
+        y[i] = s / dk[i]
+    for i in range(k - 1, -1, -1):  # Lᵀ y = y, column by column: y[i], then its terms out of the rows above
+        e = order[i]
+        y[i] = y[i] / dk[i]
+        for q in range(i):
+            y[q] = y[q] - Lc[q, e] * y[i]
+    # −A_pᵀ y over the equations in their numbers' order (y = 0 off the pivots: as the numpy
+    # path, which adds those products too): a limb's columns meet its block's rows, column
+    # n + q the rows ≡ q (mod 6)
+    for e in range(M):
+        ye[e] = 0.0
+    for i in range(k):
+        ye[order[i]] = y[i]
     for c in range(n + 6):
         out[c] = 0.0
-    for i in range(k):
-        blk = piv[i] // 6
-        q = piv[i] - 6 * blk
-        yi = y[i]
+    for e in range(M):
+        yi = ye[e]
+        blk = e // 6
+        q = e - 6 * blk
         for j in range(kc):
             out[blk * kc + j] += Jb[blk, j, q] * yi
         out[n + q] += -1.0 * yi
@@ -445,7 +438,11 @@ def _newton_one(Jb, rb, rcond, G, piv, y, out):
 
 @jit
 def _newton_work(m):
-    return np.empty((6 * m, 6 * m)), np.empty(6 * m, np.int64), np.empty(6 * m)
+    """Scratch of :func:`_newton_one`: G, the factor's columns, the remaining diagonal, the
+    factor's diagonal, y by position and by equation, the pivot order, the pivots."""
+    M = 6 * m
+    return (np.empty((M, M)), np.empty((M, M)), np.empty(M), np.empty(M), np.empty(M), np.empty(M),
+            np.empty(M, np.int64), np.empty(M, np.bool_))
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -453,9 +450,9 @@ def newton_step(J, r, rcond):
     """``kernels.newton_step_numpy``, row by row (the same floats; see :func:`_newton_one`)."""
     R, m, kc = J.shape[0], J.shape[1], J.shape[2]
     out = np.empty((R, m * kc + 6))
-    G, piv, y = _newton_work(m)
+    w = _newton_work(m)
     for b in range(R):
-        _newton_one(J[b], r[b], rcond, G, piv, y, out[b])
+        _newton_one(J[b], r[b], rcond, w, out[b])
     return out
 
 
@@ -711,7 +708,7 @@ def project_step(rows, J, P, vee, TH2, SN, TN, res, Jl, fresh, tol, rcond, dx, o
     r = np.empty(6 * m)
     W = np.empty((3, 3))
     W2 = np.empty((3, 3))
-    Gm, piv, y = _newton_work(m)
+    w = _newton_work(m)
     cnt = 0
     for i in range(rows.shape[0]):
         b = rows[i]
@@ -731,7 +728,7 @@ def project_step(rows, J, P, vee, TH2, SN, TN, res, Jl, fresh, tol, rcond, dx, o
                         Jl[b, q, j, c] = J[i, q, j, c]
             fresh[b] = True
             continue
-        _newton_one(J[i], r, rcond, Gm, piv, y, dx[cnt])
+        _newton_one(J[i], r, rcond, w, dx[cnt])
         out_rows[cnt] = b
         cnt += 1
     return cnt

@@ -3,11 +3,12 @@
 The batched screen spends much of its time in numpy calls on tiny arrays: the exponentials
 of joint twists, their products along each limb, the limb Jacobians and the closure
 residual.  :func:`limbs`, :func:`residual` and :func:`exp6_left` compute them in one
-compiled loop per batch (numba) -- **the same floats as the numpy path, bit for bit**: the
-compiled code performs numpy's operations in numpy's order, including the order in which
-this machine's BLAS sums the 3×3 and 4×4 products (a fused multiply-add chain; for a
-matrix--vector product it depends on the matrix's memory layout).  So a table screened
-with the kernels is byte-identical to one screened without them.
+compiled loop per batch (numba) -- **the same floats as the numpy path, bit for bit, on
+every CPU**: the numpy path writes its small products out (:func:`handsearch.core.batched.mm`,
+:func:`~handsearch.core.batched.mv`: every sum in index order, one rounding per operation,
+no BLAS, whose kernels sum in an order of their own that depends on the CPU), and the
+compiled code performs the same operations in the same order.  So a table screened with
+the kernels is byte-identical to one screened without them.
 
 :func:`project` runs the screen's whole Newton projection (forward kinematics, residual,
 :func:`newton_step`, the update) as three compiled stages per iteration, between which
@@ -16,14 +17,14 @@ vectorised versions round otherwise than the C library the compiled code would c
 :func:`coupling` and the ranks and kernels of couplings (:func:`coupling_ranks`,
 :func:`coupling_kernel_projection`) build one matrix at a time instead of the stack.  The
 linear algebra of :func:`newton_step`, :func:`row_basis` and :func:`kernel_projection` is
-written twice, compiled and numpy, with every sum in index order and no BLAS, so the two
-give the same floats on any machine.
+written twice, compiled and numpy, with every sum in index order and no BLAS.
 
-That order is a property of the BLAS build, not of numpy, so it is *checked, not
-assumed*: on first use, :func:`compiled` runs both paths on a seeded random batch and
-uses the kernels only if every float agrees; otherwise (another BLAS, a CPU without FMA,
-numba missing, or ``HANDSEARCH_KERNELS=numpy`` in the environment) the numpy path runs,
-and :func:`status` says why.  The tests compare the two paths on real screens.
+The agreement is *checked, not assumed*: on first use, :func:`compiled` runs both paths
+on a seeded random batch and uses the kernels only if every float agrees; otherwise (a
+compiler that fused or reordered operations, numba missing or failing to compile, or
+``HANDSEARCH_KERNELS=numpy`` in the environment) the numpy path runs, :func:`status`
+says why, and :func:`fallback_notice` gives the one line the commands print.  The tests
+compare the two paths on real screens, under several BLAS kernels.
 
 Examples
 --------
@@ -42,11 +43,22 @@ from __future__ import annotations
 
 import logging
 import os
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
 
-from handsearch.core.batched import adjoint_apply_batch, exp6_batch, inv_batch, log6_batch
+from handsearch.core.batched import (
+    adjoint_soa,
+    exp6_batch,
+    exp_soa,
+    g_from_soa,
+    g_to_soa,
+    inv_soa,
+    log_soa,
+    mul_soa,
+    to_soa,
+)
 
 __all__ = [
     "STEP_RCOND",
@@ -57,6 +69,7 @@ __all__ = [
     "coupling_numpy",
     "coupling_ranks",
     "exp6_left",
+    "fallback_notice",
     "kernel_projection",
     "kernel_projection_numpy",
     "limbs",
@@ -65,6 +78,7 @@ __all__ = [
     "max_distance_numpy",
     "newton_step",
     "newton_step_numpy",
+    "path",
     "project",
     "project_numpy",
     "ranks",
@@ -81,26 +95,36 @@ log = logging.getLogger(__name__)
 # ----------------------------------------------------------------------------- numpy path
 def limbs_numpy(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Spatial Jacobians ``(B, m, KC, 6)`` and end displacements ``(B, m, 4, 4)`` of limbs
-    with twists ``tw`` ``(B, m, KC, 6)`` at coordinates ``theta`` ``(B, m, KC)``."""
+    with twists ``tw`` ``(B, m, KC, 6)`` at coordinates ``theta`` ``(B, m, KC)``.
+
+    Computed batch-last (:mod:`handsearch.core.batched`): ``J_j = Ad(G_j) ξ_j`` and
+    ``G_{j+1} = G_j exp(ξ_j θ_j)`` from ``G_0 = I``."""
     B, m, kc, _ = tw.shape
-    E = exp6_batch(tw * theta[..., None])
-    G = np.empty((B, m, kc, 4, 4))  # G[..., j]: the displacement before coordinate j
-    G[:, :, 0] = np.eye(4)
-    for j in range(kc - 1):
-        np.matmul(G[:, :, j], E[:, :, j], out=G[:, :, j + 1])
-    return adjoint_apply_batch(G, tw), G[:, :, kc - 1] @ E[:, :, kc - 1]
+    N = B * m
+    T = np.ascontiguousarray(tw.reshape(N, kc, 6).transpose(1, 2, 0))  # (kc, 6, N)
+    X = T * np.ascontiguousarray(theta.reshape(N, kc).T)[:, None, :]
+    ER, Ep = exp_soa(X.transpose(1, 0, 2).reshape(6, kc * N))  # every joint's exponential at once
+    ER, Ep = ER.reshape(3, 3, kc, N), Ep.reshape(3, kc, N)
+    g = (np.broadcast_to(np.eye(3)[:, :, None], (3, 3, N)), np.zeros((3, N)))
+    J = np.empty((kc, 6, N))
+    for j in range(kc):
+        J[j] = adjoint_soa(g, T[j])
+        g = mul_soa(g, (ER[:, :, j], Ep[:, j]))
+    return J.transpose(2, 0, 1).reshape(B, m, kc, 6), g_from_soa(g, (B, m))
 
 
 def residual_numpy(gl: np.ndarray, g: np.ndarray) -> np.ndarray:
     """``log(gᵢ g⁻¹)`` of every limb end ``gl`` ``(B, m, 4, 4)`` against the object's ``g``
     ``(B, 4, 4)``, as ``(B, 6m)``."""
     B, m = gl.shape[:2]
-    return log6_batch(gl @ inv_batch(g)[:, None]).reshape(B, 6 * m)
+    Ri, pi = inv_soa(g_to_soa(g))
+    gi = (np.repeat(Ri, m, axis=-1), np.repeat(pi, m, axis=-1))
+    return log_soa(mul_soa(g_to_soa(gl), gi)).T.reshape(B, 6 * m)
 
 
 def exp6_left_numpy(xi: np.ndarray, g: np.ndarray) -> np.ndarray:
     """``exp(ξ) g`` for twists ``xi`` ``(B, 6)`` and displacements ``g`` ``(B, 4, 4)``."""
-    return exp6_batch(xi) @ g
+    return g_from_soa(mul_soa(exp_soa(to_soa(xi, 6)), g_to_soa(g)), xi.shape[:-1])
 
 
 #: pivots whose Schur complement falls to this share of the Gram matrix's largest diagonal
@@ -120,73 +144,106 @@ def closure_matrix(J: np.ndarray) -> np.ndarray:
     return A
 
 
+@lru_cache(maxsize=8)
+def _gram_template(m: int) -> np.ndarray:
+    """``G = A Aᵀ`` off the limbs' diagonal blocks: the identity in every other block."""
+    return np.kron(np.ones((m, m)) - np.eye(m), np.eye(6))
+
+
 def newton_step_numpy(J: np.ndarray, r: np.ndarray, rcond: float = STEP_RCOND) -> np.ndarray:
     """Newton steps ``dx`` ``(R, n + 6)`` of the closure equations from limb Jacobians ``J``
     ``(R, m, KC, 6)`` and residuals ``r`` ``(R, 6m)``.
 
     With ``A = [blockdiag(Jᵢᵀ) | −I …]`` and ``G = A Aᵀ``, a Cholesky factorization of ``G``
-    with diagonal pivoting stops where the largest remaining pivot is at most ``rcond`` times
-    ``G``'s largest diagonal entry; on the ``k`` pivot equations ``p`` (a maximal independent
-    set: the others depend on them, as every overconstrained hand has) ``dx = −A_pᵀ y`` with
-    ``A_p A_pᵀ y = r_p``: the minimal-norm step that zeroes them.  Unlike a damped solve it
-    does not amplify the residual's part outside the range of ``A``.
+    with diagonal pivoting (the remaining equation with the largest diagonal entry, ties to
+    the lowest number; a NaN entry first, which stops it) stops where the largest remaining pivot is at most ``rcond`` times
+    ``G``'s largest diagonal entry; on the ``k`` pivot equations ``p`` (a maximal
+    independent set: the others depend on them, as every overconstrained hand has)
+    ``dx = −A_pᵀ y`` with ``A_p A_pᵀ y = r_p``: the minimal-norm step that zeroes them.
+    Unlike a damped solve it does not amplify the residual's part outside the range of ``A``.
 
-    Every sum runs in index order, one operation at a time (no BLAS), so the compiled kernel
-    gives these floats bit for bit on any machine.
+    Every sum runs in a stated order, one operation at a time (no BLAS), so the compiled
+    kernel (:func:`handsearch.core._compiled._newton_one`) gives these floats bit for bit on
+    any machine:
+
+    * ``G``'s entries over the limbs' own columns in order, then the identity (the products
+      with a zero factor of ``A`` add nothing);
+    * the factorization a column at a time (left-looking): column ``k`` is
+      ``(G[:, p] − Σ_{q<k} L_q L_q[p]) / d_k``, the sum in ``q`` order; the remaining
+      diagonal entries lose ``L_k²`` at each step; ``d_k`` is the root of the pivot's;
+    * the forward solve row by row (here column by column: the same order), the backward
+      one column by column;
+    * ``Aᵀ y`` over the pivot equations in their numbers' order.
+
+    Rows past their rank compute on harmlessly here (their values are masked out).
     """
     R, m, kc, _ = J.shape
     n = m * kc
-    N, M = n + 6, 6 * m
-    A = closure_matrix(J)
-    G = np.zeros((R, M, M))
-    for k in range(N):
-        G += A[:, :, k, None] * A[:, None, :, k]
-    dmax = np.zeros(R)
-    for i in range(M):
-        dmax = np.where(G[:, i, i] > dmax, G[:, i, i], dmax)
-    tol = rcond * dmax
+    M = 6 * m
+    # batch last (rows along the last axis): numpy's inner loops run over the rows
+    Jb = np.ascontiguousarray(J.transpose(1, 2, 3, 0))  # (m, kc, 6, R)
+    blk = np.zeros((m, 6, 6, R))
+    tmp = np.empty((m, 6, 6, R))
+    for j in range(kc):
+        blk += np.multiply(Jb[:, j, :, None], Jb[:, j, None, :], out=tmp)
+    G = np.broadcast_to(_gram_template(m)[:, :, None], (M, M, R)).copy()
+    for i in range(m):
+        G[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = blk[i] + np.eye(6)[:, :, None]
+    diag = np.diagonal(G, axis1=0, axis2=1).T.copy()  # (M, R)
+    tol = rcond * np.fmax.reduce(diag, axis=0, initial=0.0)
     rows = np.arange(R)
-    piv = np.broadcast_to(np.arange(M), (R, M)).copy()
+    eq = np.arange(M)[:, None]
+    order = np.zeros((M, R), np.int64)  # pivot position -> equation
+    used = np.zeros((M, R), bool)
+    Lc = np.zeros((M, M, R))  # Lc[k]: the factor's column k, by equation
+    d = np.ones((M, R))  # the factor's diagonal, by position
     rank = np.full(R, M)
     live = np.ones(R, bool)
-    for k in range(M):
-        diag = np.diagonal(G, axis1=1, axis2=2)[:, k:]
-        p = k + np.argmax(diag, axis=1)
-        best = diag[rows, p - k]
-        stop = live & ~(best > tol)
-        rank[stop] = k
-        live &= ~stop
-        b = rows[live]
-        if not len(b):
-            break
-        pb = p[b]
-        G[b, k], G[b, pb] = G[b, pb], G[b, k].copy()
-        G[b, :, k], G[b, :, pb] = G[b, :, pb], G[b, :, k].copy()
-        piv[b, k], piv[b, pb] = piv[b, pb], piv[b, k].copy()
-        d = np.sqrt(G[b, k, k])
-        G[b, k, k] = d
-        G[b, k + 1 :, k] = G[b, k + 1 :, k] / d[:, None]
-        col = G[b, k + 1 :, k]
-        G[b, k + 1 :, k + 1 :] = G[b, k + 1 :, k + 1 :] - col[:, :, None] * col[:, None, :]
-    y = np.zeros((R, M))
-    diag = np.diagonal(G, axis1=1, axis2=2)
-    safe = np.where(np.arange(M)[None] < rank[:, None], diag, 1.0)
-    for i in range(M):  # L y = r_p
-        on = i < rank
-        s = r[rows, piv[:, i]]
-        for q in range(i):
-            s = s - G[:, i, q] * y[:, q]
-        y[:, i] = np.where(on, s / safe[:, i], 0.0)
-    for i in range(M - 1, -1, -1):  # Lᵀ y = y
-        on = i < rank
-        s = y[:, i]
-        for q in range(i + 1, M):
-            s = np.where(q < rank, s - G[:, q, i] * y[:, q], s)
-        y[:, i] = np.where(on, s / safe[:, i], 0.0)
-    s = np.zeros((R, N))
-    for i in range(M):
-        s = np.where((i < rank)[:, None], s + A[rows, piv[:, i]] * y[:, i, None], s)
-    return -s
+    Gf, Lf = G.reshape(-1), Lc.reshape(-1)
+    base = eq * (M * R) + rows  # flat index of [e, 0, r] in an (M, M, R) array
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for k in range(M):
+            cand = np.where(used, -np.inf, diag)
+            p = np.argmax(cand, axis=0)  # the first NaN, else the first largest
+            best = cand[p, rows]
+            ok = best > tol
+            rank[live & ~ok] = k
+            live &= ok
+            if not live.any():
+                break
+            used[p, rows] |= live  # rows past their rank compute on: their pivots are not marked
+            order[k] = p
+            d[k] = dk = np.sqrt(best)
+            col = Gf[base + p * R]  # G[:, p] (G is symmetric)
+            if k:  # Σ_{q<k} L_q L_q[p], in q order (a reduction over the first axis adds its slices in order)
+                w = Lf[base[:k] + p * R]  # (k, R): Lc[q, p]
+                col = col - np.add.reduce(Lc[:k] * w[:, None, :], axis=0)
+            Lc[k] = col = col / dk
+            diag = diag - col * col
+        valid = np.arange(M)[:, None] < rank[None]
+        # positions past the rank: the other equations (a permutation: the pivots sort first)
+        order = np.where(valid, order, np.argsort(~used, axis=0, kind="stable"))
+        # Lp[q, i]: L[position i, q]
+        Lp = np.where(valid[:, None, :], Lf[base[:, None] + order[None] * R], 0.0)
+        d = np.where(valid, d, 1.0)
+        y = np.take_along_axis(r.T, order, axis=0)  # r_p (by position)
+        for q in range(M):  # L y = r_p, column by column
+            y[q] /= d[q]
+            y[q + 1 :] -= Lp[q, q + 1 :] * y[q]
+        y = np.where(valid, y, 0.0)
+        for i in range(M - 1, -1, -1):  # Lᵀ y = y, column by column
+            y[i] /= d[i]
+            y[:i] -= Lp[:i, i] * y[i]
+    ye = np.zeros((M, R))
+    np.put_along_axis(ye, order, y, axis=0)  # by equation (0 off the pivots)
+    ye = ye.reshape(m, 6, R)
+    s = np.zeros((m, kc, R))
+    for q in range(6):
+        s = s + Jb[:, :, q] * ye[:, None, q]
+    t = np.zeros((6, R))
+    for i in range(m):
+        t = t + -1.0 * ye[i]
+    return -np.concatenate([s.reshape(n, R), t]).T
 
 
 def coupling_numpy(J: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
@@ -335,7 +392,8 @@ def _build() -> _Kernels:
 def _exp_terms(xi: np.ndarray):
     """``|ω|`` of twists ``xi`` and its sine, cosine and cube, by numpy's own functions (its
     vectorised ``sin``/``power`` may round otherwise than the C library the kernels call)."""
-    th = np.linalg.norm(xi[..., :3], axis=-1)
+    w = xi[..., :3]
+    th = np.sqrt((w[..., 0] * w[..., 0] + w[..., 1] * w[..., 1]) + w[..., 2] * w[..., 2])
     t = np.where(th < 1e-3, 1.0, th)
     return th, np.sin(t), np.cos(t), t**3
 
@@ -348,7 +406,7 @@ def _limbs_compiled(k, tw, theta):
 def _residual_compiled(k, gl, g):
     rel, log6 = k
     P, vee, cth = rel(gl, g)
-    th = np.arctan2(np.linalg.norm(vee, axis=-1), cth)
+    th = np.arctan2(np.sqrt((vee[..., 0] * vee[..., 0] + vee[..., 1] * vee[..., 1]) + vee[..., 2] * vee[..., 2]), cth)
     t = np.where(th < 1e-3, 1.0, th)
     return log6(P, vee, th, np.sin(t), np.tan(t / 2))
 
@@ -456,7 +514,7 @@ def compiled():
                     if _probe(k):
                         _KERNELS, _STATUS = k, "compiled"
                     else:
-                        _STATUS = "numpy: this machine's BLAS sums small products in another order"
+                        _STATUS = "numpy: the compiled kernels disagree with the numpy path on this machine (a bug: please report it)"
                 except (NumbaError, RuntimeError, OSError) as e:  # cannot compile here
                     _STATUS = f"numpy: the kernels do not compile here ({type(e).__name__}: {e})"
         if _KERNELS is None:
@@ -468,6 +526,29 @@ def status() -> str:
     """``"compiled"``, or ``"numpy: <why>"``."""
     compiled()
     return _STATUS
+
+
+def path() -> str:
+    """``"compiled"`` or ``"numpy"``: the path the screen runs here (recorded in checkpoints,
+    studies and manifests)."""
+    return "compiled" if compiled() is not None else "numpy"
+
+
+#: how much slower the numpy path screens than the compiled kernels, as ``handsearch bench``
+#: measured it (two_finger, README's speed table); said by :func:`fallback_notice`
+NUMPY_SLOWDOWN = "about 6x"
+
+
+def fallback_notice() -> str | None:
+    """The one line ``enumerate``, ``search`` and ``bench`` print when the numpy path runs
+    (``None`` when the compiled kernels run): which path, why, the expected slowdown."""
+    if compiled() is not None:
+        return None
+    why = _STATUS.partition(": ")[2]
+    fix = ("unset HANDSEARCH_KERNELS to use them" if "HANDSEARCH_KERNELS" in why
+           else "pip install numba to use them" if "not installed" in why else "the tables are the same")
+    return (f"handsearch: screen kernels: the numpy path runs ({why}); screening is {NUMPY_SLOWDOWN} slower "
+            f"than with the compiled kernels ({fix})")
 
 
 def _c(a: np.ndarray) -> np.ndarray:

@@ -58,6 +58,7 @@ import optuna
 import pandas as pd
 from optuna.trial import TrialState
 
+from handsearch.core import kernels
 from handsearch.design import score
 from handsearch.design.finite import finite_refuted
 from handsearch.design.local import LOCAL_SHARE, LOCAL_START, neighbours
@@ -308,7 +309,7 @@ def judge_top(space: Space, rows: dict[str, dict], designs: dict[str, tuple], ev
 def _config(space: Space, seed: int, sampler: str, batch: int, top: int, local: bool = True) -> dict:
     return {"space_sha256": space.digest, "seed": seed, "sampler": sampler, "batch": batch, "top": top,
             "objectives": objective_names(space), "directions": _directions(space), "local": local,
-            "screen": SCREEN_VERSION}
+            "screen": SCREEN_VERSION, "kernels": kernels.path()}
 
 
 def _open_study(st: Store, name: str, space: Space, text: str, config: dict, toml: bool) -> optuna.Study:
@@ -325,7 +326,9 @@ def _open_study(st: Store, name: str, space: Space, text: str, config: dict, tom
         study.set_user_attr("space_toml", toml)
     elif old != config:
         diff = ", ".join(f"{k} {old.get(k)!r} (now {v!r})" for k, v in config.items() if old.get(k) != v)
-        raise HandsearchError(f"study {name!r} in {st.label} was started with another {diff}: "
+        hint = (" (the screen's kernel path: numba gives 'compiled', HANDSEARCH_KERNELS=numpy forces 'numpy')"
+                if old.get("kernels") != config.get("kernels") else "")
+        raise HandsearchError(f"study {name!r} in {st.label} was started with another {diff}{hint}: "
                               "run with the same settings to continue it, or give --study NAME or --out DIR")
     return study
 
@@ -428,6 +431,8 @@ def search(
     out.mkdir(parents=True, exist_ok=True)
     plan = search_plan(sp)
     local = sampler == "tpe" if local is None else bool(local)
+    if kernels.fallback_notice():
+        log.warning("%s", kernels.fallback_notice())
     config = _config(sp, seed, sampler, batch, top, local)
     make_sampler(sampler, 0)  # a missing optional dependency fails before any work
     st = open_storage(storage, out, heartbeat)

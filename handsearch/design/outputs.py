@@ -25,6 +25,7 @@ import numpy as np
 import optuna
 import pandas as pd
 
+from handsearch.core import kernels
 from handsearch.core.files import atomic_write
 from handsearch.design import generate, score
 from handsearch.design.optimise import (
@@ -233,6 +234,7 @@ def finish(study: optuna.Study, sp: Space, plan: Plan, ev: Evaluator, out: Path,
         "top": top, "sampler": sampler, "objectives": objective_names(sp), "study": study.study_name,
         "storage": mask_url(storage_label), "counts": counts, "columns": list(ranked.columns),
         "rank_by": [str(k) for k in sp.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "kernels": kernels.path(),
     }
     tables.write_manifest(out, manifest)
     return ranked, counts, time.perf_counter() - t0

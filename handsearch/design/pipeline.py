@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from handsearch.core import kernels
 from handsearch.core.files import atomic_parquet, atomic_write, ensure_dir
 from handsearch.design import generate, score
 from handsearch.design.finite import finite_refuted
@@ -240,8 +241,9 @@ def _prepare_checkpoint(ck: Path, meta: dict) -> None:
             old = None
         if old == meta:
             return
-        log.warning("checkpoint in %s is from another run (space, seed, chunking, limit or screen version differ): "
-                    "starting afresh", ck)
+        why = ", ".join(f"{k} {old.get(k)!r} (now {v!r})" for k, v in meta.items()
+                        if old.get(k) != v) if isinstance(old, dict) else "unreadable"
+        log.warning("checkpoint in %s is from another run (%s): starting afresh", ck, why)
         shutil.rmtree(ck)
     ck.mkdir(parents=True, exist_ok=True)
     atomic_write(mpath, json.dumps(meta, indent=2, sort_keys=True))
@@ -254,6 +256,23 @@ def _pool(jobs: int, space: Space, cat: generate.Catalog, timeout: float | None 
         _CAT, _TIMEOUT = cat, timeout
         return None
     return ProcessPoolExecutor(max_workers=jobs, initializer=_init, initargs=(space, timeout))
+
+
+def _kernel_path(pool) -> str:
+    """The screen's kernel path (:func:`handsearch.core.kernels.path`) where the screen runs:
+    here, or in a worker of ``pool`` (its first task: the workers start meanwhile).  The
+    numpy path is said in one warning line."""
+    if pool is None:
+        path, notice = kernels.path(), kernels.fallback_notice()
+    else:
+        path, notice = pool.submit(_kernel_task).result()
+    if notice:
+        log.warning("%s", notice)
+    return path
+
+
+def _kernel_task() -> tuple[str, str | None]:
+    return kernels.path(), kernels.fallback_notice()
 
 
 def _map(pool, fn, tasks) -> Iterator:
@@ -581,13 +600,14 @@ def enumerate_space(
     ck = out / "checkpoint"
     cat = generate.catalog(space)
     tasks, total = _tasks(cat, seed, chunk_size, limit)
-    meta = {"space": space.digest, "seed": seed, "chunk_size": chunk_size, "limit": limit, "tasks": len(tasks),
-            "screen": SCREEN_VERSION}
-    _prepare_checkpoint(ck, meta)
     t_cat = time.perf_counter() - t0
 
     pool = _pool(jobs, space, cat, layout_timeout)
     try:
+        path = _kernel_path(pool)
+        meta = {"space": space.digest, "seed": seed, "chunk_size": chunk_size, "limit": limit,
+                "tasks": len(tasks), "screen": SCREEN_VERSION, "kernels": path}
+        _prepare_checkpoint(ck, meta)
         df, screened_now, streamed_now, t_screen = _screen_stage(space, tasks, total, ck, pool, progress)
         t2 = time.perf_counter()
         ref = _Refiner(space, cat, df, ck, pool, jobs, seed, top, progress, judge_limit, time_limit)
@@ -648,7 +668,7 @@ def enumerate_space(
         "symmetries": [s.name for s in cat.symmetries], "counts": counts, "timings": timings,
         "versions": versions, "columns": list(ranked.columns),
         "rank_by": [str(k) for k in space.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "layout_timeout_s": layout_timeout, "failed": failed,
+        "layout_timeout_s": layout_timeout, "failed": failed, "kernels": path,
     }
     if warning:
         manifest["warning"] = warning

@@ -58,7 +58,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from handsearch.core import kernels, linalg
+from handsearch.core import batched, kernels, linalg
 from handsearch.core.tolerances import (
     GEOM_TOL,
     NEWTON_TOL,
@@ -88,9 +88,11 @@ EXTRA = SCREEN_WALK.extra  #: further steps at most, for rows whose walk ended o
 NEWTON_ITERS = 12
 SHRINK = 6  #: step halvings tried when Newton fails
 #: bumped by every change that moves screen figures (2: Newton steps by pivoted Cholesky,
-#: walk directions by projection): an enumerate checkpoint or a search study screened by
-#: another version is not resumed with this one (its rows would be mixed with other figures)
-SCREEN_VERSION = 2
+#: walk directions by projection; 3: small products summed in index order without BLAS or
+#: fused multiply-adds, the same floats on every CPU): an enumerate checkpoint or a search
+#: study screened by another version is not resumed with this one (its rows would be mixed
+#: with other figures)
+SCREEN_VERSION = 3
 
 
 # ----------------------------------------------------------------------------- arrays
@@ -274,7 +276,7 @@ def _kernel_step(J, valid, z, m, kc):
     # factorization would pick inside it (arbitrary within a repeated singular value)
     th = z if m == 1 else kernels.coupling_kernel_projection(J, z, RANK_TOL)
     th = th * valid.reshape(B, n)
-    delta = (np.swapaxes(J[:, 0], -1, -2) @ th[:, :kc, None])[..., 0]  # X₁ θ₁
+    delta = batched.mv(np.swapaxes(J[:, 0], -1, -2), th[:, :kc])  # X₁ θ₁ (no BLAS: the same floats on any CPU)
     d = np.concatenate([th, delta], 1)
     nrm = np.linalg.norm(d, axis=1)
     return d * np.where(nrm > 1e-300, STEP / np.maximum(nrm, 1e-300), 0.0)[:, None]
