@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from handsearch.core import batched, linalg, screws
+from handsearch.core import batched, kernels, linalg, screws
 from handsearch.core.tolerances import (
     FINITE_TOL,
     JUDGE_WALK,
@@ -244,13 +244,23 @@ def closure_matrix(model: Model, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
     if len(C):
         A[6 * m :, : model.n] = C
         r[6 * m :] = C @ cfg.theta
-    ginv = screws.inv(cfg.g)
-    for i, tw in enumerate(model.limbs):
+    if not m:
+        return A, r
+    # every limb at once, padded with zero twists (the screen's kernels: compiled where
+    # numba runs, the same floats in numpy elsewhere; limb_jacobian is the one-limb reference)
+    kc = max(max(len(tw) for tw in model.limbs), 1)
+    tw = np.zeros((1, m, kc, 6))
+    th = np.zeros((1, m, kc))
+    for i, t in enumerate(model.limbs):
         a, b = model.offsets[i], model.offsets[i + 1]
-        J, gi = limb_jacobian(tw, cfg.theta[a:b])
-        A[6 * i : 6 * i + 6, a:b] = J
+        tw[0, i, : len(t)] = t
+        th[0, i, : len(t)] = cfg.theta[a:b]
+    J, gl = kernels.limbs(tw, th)
+    r[: 6 * m] = kernels.residual(gl, np.asarray(cfg.g, dtype=float)[None])[0]
+    for i, t in enumerate(model.limbs):
+        a, b = model.offsets[i], model.offsets[i + 1]
+        A[6 * i : 6 * i + 6, a:b] = J[0, i, : len(t)].T
         A[6 * i : 6 * i + 6, model.n :] = -np.eye(6)
-        r[6 * i : 6 * i + 6] = screws.log6(gi @ ginv)
     return A, r
 
 
@@ -504,13 +514,8 @@ def solve_coupled(model: Model, g: np.ndarray, max_iter: int = 200) -> tuple[np.
 def _limb_jacobians(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`limb_jacobian` over rows: twists ``(R, k, 6)``, values ``(R, k)``."""
     R, k, _ = tw.shape
-    g = np.broadcast_to(np.eye(4), (R, 4, 4))
-    J = np.empty((R, 6, k))
-    E = batched.exp6_batch(tw * theta[..., None])
-    for j in range(k):
-        J[:, :, j] = batched.adjoint_apply_batch(g, tw[:, j])
-        g = g @ E[:, j]
-    return J, g
+    J, g = kernels.limbs(tw[:, None], theta[:, None])  # the screen's kernels (one limb each)
+    return np.swapaxes(J[:, 0], 1, 2), g[:, 0]
 
 
 def solve_limbs(twists: np.ndarray, G: np.ndarray, max_iter: int = 200) -> tuple[np.ndarray, np.ndarray]:
@@ -538,7 +543,7 @@ def solve_limbs(twists: np.ndarray, G: np.ndarray, max_iter: int = 200) -> tuple
         return theta, np.linalg.norm(batched.log6_batch(Ginv), axis=-1) if R else np.zeros(0)
     lam = np.full(R, 1e-6)
     J, gi = _limb_jacobians(tw, theta)
-    r = batched.log6_batch(gi @ Ginv)
+    r = kernels.residual(gi[:, None], G)
     cost = (r * r).sum(-1)
     active = np.ones(R, bool)
     eye = np.eye(k)
@@ -556,7 +561,7 @@ def solve_limbs(twists: np.ndarray, G: np.ndarray, max_iter: int = 200) -> tuple
         dtheta = -np.linalg.solve(M, gvec[..., None])[..., 0]
         th2 = theta[idx] + dtheta
         J2, gi2 = _limb_jacobians(tw[idx], th2)
-        r2 = batched.log6_batch(gi2 @ Ginv[idx])
+        r2 = kernels.residual(gi2[:, None], G[idx])
         c2 = (r2 * r2).sum(-1)
         better = c2 < cost[idx]
         b = idx[better]

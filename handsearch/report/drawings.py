@@ -36,12 +36,18 @@ def draw_hand(hand: HandSpec, path: Path, title: str = "") -> None:
         pts_all.append(P)
         ax3.plot(P[:, 0], P[:, 1], P[:, 2], "-", color=col, lw=2)
         ax2.plot(P[:, 0], P[:, 1], "-", color=col, lw=2, alpha=0.6)
+        kinds: dict = {}  # one scatter per joint kind (an artist each is what costs)
+        for j in f.joints:
+            if j.point is not None:
+                kinds.setdefault(j.type, []).append(as_float(j.point))
+        for kind, qs in kinds.items():
+            Q = np.array(qs)
+            ax3.scatter(Q[:, 0], Q[:, 1], Q[:, 2], color=col, marker=marker[kind], s=40)
+            ax2.scatter(Q[:, 0], Q[:, 1], color=col, marker=marker[kind], s=40)
         for j in f.joints:
             if j.point is None:
                 continue
             q = as_float(j.point)
-            ax3.scatter(*q, color=col, marker=marker[j.type], s=40)
-            ax2.scatter(q[0], q[1], color=col, marker=marker[j.type], s=40)
             for a in j.axes:
                 u = as_float(a)
                 u = u / np.linalg.norm(u) * 0.12 * L
@@ -73,7 +79,8 @@ def draw_hand(hand: HandSpec, path: Path, title: str = "") -> None:
     ax2.set_ylabel("y")
     ax2.set_title("top view", fontsize=9)
     fig.suptitle(title or hand.name, fontsize=9)
-    fig.tight_layout()
+    # fixed margins: tight_layout would draw the whole figure once more to measure it
+    fig.subplots_adjust(left=0.02, right=0.97, bottom=0.11, top=0.9, wspace=0.25)
     try:
         atomic_savefig(fig, path)
     finally:
