@@ -513,7 +513,6 @@ def solve_coupled(model: Model, g: np.ndarray, max_iter: int = 200) -> tuple[np.
 
 def _limb_jacobians(tw: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`limb_jacobian` over rows: twists ``(R, k, 6)``, values ``(R, k)``."""
-    R, k, _ = tw.shape
     J, g = kernels.limbs(tw[:, None], theta[:, None])  # the screen's kernels (one limb each)
     return np.swapaxes(J[:, 0], 1, 2), g[:, 0]
 
