@@ -37,8 +37,7 @@ def add_parser(subparsers) -> None:
 
 
 def _search_arguments(p: argparse.ArgumentParser) -> None:
-    from handsearch.design.optimise import BATCH
-    from handsearch.design.samplers import SAMPLERS
+    from handsearch.design.defaults import BATCH, SAMPLERS
 
     p.add_argument("space", help="design-space file (.yaml or .toml)")
     p.add_argument("--trials", type=int, default=None,

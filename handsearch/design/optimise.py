@@ -60,6 +60,7 @@ from optuna.trial import TrialState
 
 from handsearch.core import kernels
 from handsearch.design import score
+from handsearch.design.defaults import BATCH
 from handsearch.design.finite import finite_refuted
 from handsearch.design.local import LOCAL_SHARE, LOCAL_START, neighbours
 from handsearch.design.params import Layout, Plan, layout_catalog, search_plan, suggest_layout
@@ -94,7 +95,6 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
-BATCH = 16  #: trials asked per batch (never depends on --jobs)
 CONFIG_ATTR = "handsearch"  #: study user attribute: what must match to continue a study
 
 

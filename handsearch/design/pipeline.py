@@ -65,7 +65,11 @@ from handsearch.report import drawings, html, tables
 __all__ = ["CHUNK", "RunSummary", "enumerate_space"]
 
 log = logging.getLogger(__name__)
-CHUNK = 2048  #: default chunk size (candidate layouts per screened batch)
+#: default chunk size (candidate layouts per screened batch of an exhaustive space: about a
+#: third are distinct layouts; a screen call costs some 20 ms whatever its size, so larger
+#: batches screen faster, and a space still splits into enough tasks for every worker)
+CHUNK = 8192
+SAMPLE_CHUNK = 2048  #: samples per screened batch of a sampled space, at most (every one distinct)
 LAYOUT_TIMEOUT = 600.0  #: default time limit (s) of one layout's judge or full analysis
 FINITE_BATCH = 1024  #: rows of the first batch of the batched finite test (then doubling)
 FINITE_BATCH_MAX = 16384  #: rows of a batch of the batched finite test, at most
@@ -203,7 +207,7 @@ def _tasks(cat: generate.Catalog, seed: int, chunk_size: int, limit: int | None)
         n = sp.sample if limit is None else min(sp.sample, limit)
         out, i = [], 0
         while n > 0:
-            k = min(chunk_size, n)
+            k = min(chunk_size, SAMPLE_CHUNK, n)
             out.append(("sample", i, k, seed))
             n -= k
             i += 1

@@ -47,12 +47,12 @@ from optuna.samplers._tpe.sampler import _split_trials
 from optuna.search_space.group_decomposed import _SearchSpaceGroup
 from optuna.trial import TrialState
 
+from handsearch.design.defaults import SAMPLERS
 from handsearch.design.storage import SLOT_ATTR
 from handsearch.errors import HandsearchError
 
 __all__ = ["SAMPLERS", "BatchTPESampler", "FitCache", "in_run_order", "make_sampler"]
 
-SAMPLERS = ("tpe", "nsga2", "random", "gp")
 _STATES = (TrialState.COMPLETE, TrialState.PRUNED)
 
 

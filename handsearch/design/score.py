@@ -19,13 +19,16 @@ Examples
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+from functools import lru_cache
+
 import numpy as np
 import pandas as pd
 
 from handsearch.design import generate
 from handsearch.design import primitives as prim
 from handsearch.design.generate import Catalog
-from handsearch.design.screen import ScreenResult
+from handsearch.design.screen import ScreenResult, _rename, choice_arrays
 from handsearch.design.space import Constraints, RankKey, Space
 from handsearch.engine import numeric
 
@@ -77,13 +80,17 @@ def screen_table(cat: Catalog, L: np.ndarray, res: ScreenResult) -> pd.DataFrame
     L = np.asarray(L)
     B, m = L.shape if L.size else (0, 0)
     names = [p.name for p in cat.space.primitives]
-    keys = [generate.layout_key(cat, row) for row in L]
-    tops = ["|".join(cat.designs[c].topology for c in row) for row in L]
-    acts = [" ".join(res.actuated_names(cat, L, b)) for b in range(B)]
+    txt = _choice_texts(cat)
+    keys = ["|".join(s) for s in zip(*(txt.keys[L[:, i]] for i in range(m)))] if B else []
+    tops = ["|".join(s) for s in zip(*(txt.topologies[L[:, i]] for i in range(m)))] if B else []
+    acts = _actuated_texts(cat, L, res.actuated, txt)
     pm = res.primitives
-    prim_txt = [";".join(n for n, on in zip(names, row) if on) for row in pm]
     req = cat.space.constraints.required_primitives
-    missing = [";".join(r for r in req if r not in set(t.split(";"))) for t in prim_txt]
+    codes = pm.astype(np.int64) @ (1 << np.arange(len(names), dtype=np.int64)) if B else np.zeros(0, np.int64)
+    met = {k: ";".join(n for j, n in enumerate(names) if k >> j & 1) for k in np.unique(codes).tolist()}
+    gone = {k: ";".join(r for r in req if r not in set(t.split(";"))) for k, t in met.items()}
+    prim_txt = [met[k] for k in codes.tolist()]
+    missing = [gone[k] for k in codes.tolist()]
     df = pd.DataFrame({
         "key": keys,
         "stage": "screen",
@@ -110,11 +117,50 @@ def screen_table(cat: Catalog, L: np.ndarray, res: ScreenResult) -> pd.DataFrame
         "uncontrollable_motion": "",
         "topologies": tops,
         "actuated": acts,
-        "choices": [" ".join(str(int(c)) for c in row) for row in L],
+        "choices": [" ".join(s) for s in zip(*(txt.numbers[L[:, i]] for i in range(m)))] if B else [],
     })
     for k, n in enumerate(names):
         df[f"p_{n}"] = pm[:, k].astype(bool)
     return df
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _ChoiceTexts:
+    """Per choice of a catalog, the text its rows are made of (object arrays, by choice)."""
+
+    keys: np.ndarray  #: ``base:label`` (:func:`handsearch.design.generate.layout_key`'s parts)
+    topologies: np.ndarray
+    numbers: np.ndarray  #: the choice number
+    pieces: dict = field(default_factory=dict)  #: (finger, choice, actuated bits) -> names
+
+
+@lru_cache(maxsize=8)
+def _choice_texts(cat: Catalog) -> _ChoiceTexts:
+    d = cat.designs
+    return _ChoiceTexts(np.array([f"{x.base}:{x.label}" for x in d], dtype=object),
+                        np.array([x.topology for x in d], dtype=object),
+                        np.array([str(c) for c in range(len(d))], dtype=object))
+
+
+def _actuated_texts(cat: Catalog, L: np.ndarray, actuated: np.ndarray, txt: _ChoiceTexts) -> list[str]:
+    """``" ".join(ScreenResult.actuated_names(...))`` of every row, from per-finger pieces
+    (a finger's choice and actuated columns give its names)."""
+    B, m = L.shape if L.size else (0, 0)
+    if not B:
+        return []
+    kc = actuated.shape[1] // m
+    bits = actuated.reshape(B, m, kc).astype(np.int64) @ (1 << np.arange(kc, dtype=np.int64))
+    names = choice_arrays(cat).names
+    out: list[list[str]] = [[] for _ in range(B)]
+    for i in range(m):
+        for b, (c, k) in enumerate(zip(L[:, i].tolist(), bits[:, i].tolist())):
+            piece = txt.pieces.get((i, c, k))
+            if piece is None:
+                piece = txt.pieces[(i, c, k)] = " ".join(
+                    _rename(nm, i + 1) for j, nm in enumerate(names[c]) if k >> j & 1)
+            if piece:
+                out[b].append(piece)
+    return [" ".join(p) for p in out]
 
 
 def primitive_columns(space: Space) -> list[str]:
