@@ -335,7 +335,7 @@ def test_figures_are_the_same_under_every_blas_kernel(tmp_path):
     AVX2-only CPU (numpy's AVX-512 loops off too), in subprocesses: every figure column of
     the table is the same on every row not flagged ``ill_conditioned``; under another BLAS
     kernel alone, so is every float of the walk (it calls no BLAS).  Only the dexterity's
-    SVD (LAPACK) rounds otherwise, by ulps, below the table's six digits."""
+    eigensolver (LAPACK) rounds otherwise, below the table's six digits."""
     runs = {"skylakex": {"OPENBLAS_CORETYPE": "SkylakeX"}, "haswell": {"OPENBLAS_CORETYPE": "Haswell"},
             "avx2": {"OPENBLAS_CORETYPE": "Haswell", **AVX2_ONLY}}
     got = {}
@@ -349,8 +349,10 @@ def test_figures_are_the_same_under_every_blas_kernel(tmp_path):
         assert np.array_equal(r["ill_conditioned"][ok], ref["ill_conditioned"][ok]), name
         for col in _FIGURES:
             assert df[col][ok].tolist() == ref_df[col][ok].tolist(), (name, col)
+        # the dexterity's eigensolver (LAPACK) rounds otherwise: within the Gram route's
+        # bound (ε over GRAM_FLOOR², relative), far below the table's six digits
         d = np.abs(r["dexterity"] - ref["dexterity"]) / np.maximum(ref["dexterity"], 1e-300)
-        assert d.max() < 1e-13, name
+        assert d.max() < 1e-9, name
     r = got["haswell"][0]
     for field in ref.files:
         if field != "dexterity":

@@ -79,6 +79,8 @@ __all__ = [
     "newton_step",
     "newton_step_numpy",
     "path",
+    "pivot_greedy",
+    "pivot_greedy_numpy",
     "project",
     "project_numpy",
     "ranks",
@@ -360,6 +362,104 @@ def kernel_projection_numpy(M: np.ndarray, z: np.ndarray, rank_tol: float) -> np
     return out
 
 
+def _dots(Q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``Q[:, k] · v`` of stacked ``Q`` ``(R, K, C)`` and ``v`` ``(R, C)``: ``(R, K)``, each sum in index order."""
+    s = Q[:, :, 0] * v[:, 0, None]
+    for c in range(1, Q.shape[2]):
+        s = s + Q[:, :, c] * v[:, c, None]
+    return s
+
+
+def _combine(co: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """``Σ_k co[:, k] Q[:, k]``: ``(R, C)``, each sum in index order."""
+    s = co[:, 0, None] * Q[:, 0]
+    for k in range(1, Q.shape[1]):
+        s = s + co[:, k, None] * Q[:, k]
+    return s
+
+
+def _norms(v: np.ndarray) -> np.ndarray:
+    """Euclidean norms of the rows of ``v``, the squares summed in index order."""
+    s = v[:, 0] * v[:, 0]
+    for c in range(1, v.shape[1]):
+        s = s + v[:, c] * v[:, c]
+    return np.sqrt(s)
+
+
+def _ambig(x: np.ndarray, tol: float, guard: float) -> np.ndarray:
+    return (x > tol / guard) & (x < tol * guard)
+
+
+def pivot_greedy_numpy(piv, rb, b, a, idle, free, limb, target, ill, row_tol: float, guard: float):
+    """Greedy bases for (row, pivot set) pairs of the budget actuation
+    (:func:`handsearch.design.screen._budget`): ``f`` and the subsets (pivots ∪ ``T``).
+
+    ``piv`` ``(R, m, q)``: per pair and limb its pivot columns (ascending, ``-1`` padded),
+    ``rb`` ``(R,)`` the pair's row of ``b`` ``(B, nc, r6)`` (the functionals on ``K ⊖ I``),
+    ``a`` ``(B, nc, kc)`` (their idle components), ``idle`` and ``free`` ``(B, nc)``;
+    ``limb`` ``(nc,)`` each column's limb; ``target`` ``(R,)``.  Each limb's pivots are
+    orthonormalised (their ``b`` carried along with the same combinations); pairs whose
+    pivots turn out dependent get ``f = -1``.  Then the columns in index order: an idle
+    column whose idle part the earlier pivots of its limb span, or a free one, joins while
+    its ``b`` is independent of those taken (Gram--Schmidt, twice).  Sets ``ill`` for rows
+    whose decisions fall within ``guard`` of ``row_tol``.  Every sum runs in index order
+    (no einsum, no BLAS): the compiled kernel gives these decisions and floats.
+    """
+    R, m, q = piv.shape
+    rr = np.arange(R)
+    nc, kc, r6 = a.shape[1], a.shape[2], b.shape[2]
+    br, ar = b[rb], a[rb]
+    mask = np.zeros((R, nc), bool)
+    qa_v = np.zeros((R, m, q, kc))
+    qb_v = np.zeros((R, m, q, r6))
+    npiv = (piv >= 0).sum((1, 2))
+    for i in range(m):
+        for k in range(q):
+            p = piv[:, i, k]
+            has = p >= 0
+            if not has.any():
+                continue
+            ps = np.maximum(p, 0)
+            va, vb = ar[rr, ps], br[rr, ps]
+            c = _dots(qa_v[:, i], va)
+            va = va - _combine(c, qa_v[:, i])
+            vb = vb - _combine(c, qb_v[:, i])
+            nr = _norms(va)
+            ill[rb[has & _ambig(nr, row_tol, guard)]] = True
+            has &= nr >= row_tol
+            inv = np.where(has, 1.0 / np.maximum(nr, 1e-300), 0.0)[:, None]
+            qa_v[:, i, k], qb_v[:, i, k] = va * inv, vb * inv
+            mask[rr[has], p[has]] = True
+    pair_ok = mask.sum(1) == npiv
+    target = np.where(pair_ok, target, 0)
+    cnt = np.zeros(R, np.int64)
+    Q = np.zeros((R, r6, r6))
+    for j in range(nc):
+        i = limb[j]
+        v = br[:, j].copy()
+        isidle = idle[rb, j] & ~mask[:, j]
+        if isidle.any():
+            before = (piv[:, i] >= 0) & (piv[:, i] < j)  # a prefix of the pivots
+            c = _dots(qa_v[:, i], ar[:, j]) * before
+            res = _norms(ar[:, j] - _combine(c, qa_v[:, i]))
+            ill[rb[isidle & _ambig(res, row_tol, guard)]] = True
+            isidle &= res < row_tol
+            v = np.where(idle[rb, j, None] & ~mask[:, j, None], v - _combine(c, qb_v[:, i]) * isidle[:, None], v)
+        cand = (free[rb, j] | isidle) & (cnt < target)
+        if not cand.any():
+            continue
+        for _ in range(2):  # Gram-Schmidt, twice (reorthogonalisation)
+            v = v - _combine(_dots(Q, v), Q)
+        nr = _norms(v)
+        ill[rb[cand & _ambig(nr, row_tol, guard)]] = True
+        take = cand & (nr >= row_tol)
+        t_idx = np.flatnonzero(take)
+        Q[t_idx, cnt[take]] = v[take] / nr[take, None]
+        mask[t_idx, j] = True
+        cnt += take
+    return np.where(pair_ok, cnt, -1), mask
+
+
 # ----------------------------------------------------------------------------- compiled path
 _KERNELS = None  # (limbs, residual, exp6_left) once built
 _STATUS: str | None = None
@@ -378,6 +478,7 @@ class _Kernels(NamedTuple):
     coupling_qr_ranks: object
     coupling_kernel_projection: object
     max_distance: object
+    pivot_greedy: object
 
 
 def _build() -> _Kernels:
@@ -386,7 +487,7 @@ def _build() -> _Kernels:
 
     return _Kernels(c.limbs, (c.rel, c.log6), c.exp6_left, c.qr_ranks, c.newton_step, c.kernel_projection,
                     c.row_basis, (c.project_angles, c.project_limbs, c.project_step), c.coupling,
-                    c.coupling_qr_ranks, c.coupling_kernel_projection, c.max_distance)
+                    c.coupling_qr_ranks, c.coupling_kernel_projection, c.max_distance, c.pivot_greedy)
 
 
 def _exp_terms(xi: np.ndarray):
@@ -678,3 +779,16 @@ def max_distance(P: np.ndarray) -> np.ndarray:
     if k is None or P.shape[1] == 0:
         return max_distance_numpy(P)
     return k.max_distance(_c(P))
+
+
+def pivot_greedy(piv, rb, b, a, idle, free, limb, target, ill, row_tol: float, guard: float):
+    """:func:`pivot_greedy_numpy`, compiled where available (the same decisions and floats)."""
+    k = compiled()
+    if k is None or not len(piv):
+        return pivot_greedy_numpy(piv, rb, b, a, idle, free, limb, target, ill, row_tol, guard)
+    f = np.empty(len(piv), np.int64)
+    mask = np.empty((len(piv), a.shape[1]), np.bool_)
+    k.pivot_greedy(np.ascontiguousarray(piv, dtype=np.int64), np.ascontiguousarray(rb, dtype=np.int64), _c(b), _c(a),
+                   np.ascontiguousarray(idle), np.ascontiguousarray(free), np.ascontiguousarray(limb, dtype=np.int64),
+                   np.ascontiguousarray(target, dtype=np.int64), ill, row_tol, guard, f, mask)
+    return f, mask

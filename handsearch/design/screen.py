@@ -441,10 +441,8 @@ def _budget(J, actuable, kmax, rC=None):
     Ui = U * (np.arange(kc)[None, None, :] >= rJ[..., None])[:, :, None, :]
     # tangent space of the closure manifold
     A = _closure(J)
-    sA = np.linalg.svd(A, compute_uv=False)
-    tolA = RANK_TOL * np.maximum(1.0, sA[:, :1])
-    rA = (sA > tolA).sum(-1)
-    ill |= _ambiguous(sA, tolA).any(1)
+    rA, nearA = linalg.batch_rank(A, GUARD)  # the SVD rule, by pivoted QR where its bounds prove it
+    ill |= nearA
     d = 6 + rJ.sum(1) - rA
     # the two rank routes to the object DOF disagree
     ill |= d != rJ.sum(1) - (_coupling_rank(J) if rC is None else rC)
@@ -462,9 +460,11 @@ def _budget(J, actuable, kmax, rC=None):
         Ub = Ui[:, i]
         X[:, i * kc : (i + 1) * kc, limb == i] -= Ub @ np.swapaxes(Ub[:, c - i * kc], -1, -2)
     X *= Pc[:, None, :]
-    _, sX, VX = np.linalg.svd(X, full_matrices=False)
-    r6 = min(6, sX.shape[1])
-    b = np.swapaxes(sX[:, :r6, None] * VX[:, :r6], 1, 2)  # (B, nc, r6): x_j on K ⊖ I
+    # x_j on K ⊖ I in an orthonormal basis of X's columns (which one: nothing below depends
+    # on it but through rounding); K ⊖ I has at most 6 dimensions
+    Qx, _ = kernels.row_basis(np.ascontiguousarray(np.swapaxes(X, 1, 2)), RANK_TOL)
+    r6 = min(6, nc)
+    b = np.swapaxes(X, 1, 2) @ np.swapaxes(Qx[:, :r6], 1, 2)  # (B, nc, r6)
     anorm = np.linalg.norm(a, axis=-1) * Pc
     ill |= _ambiguous(anorm, ROW_TOL).any(1)
     idle = anorm >= ROW_TOL
@@ -499,10 +499,14 @@ def _budget(J, actuable, kmax, rC=None):
                 configs[c, i, : len(o)] = o
         csize = (configs >= 0).sum(2)  # (C, m)
         npiv = csize.sum(1)
-        ok = ((configs.max(2)[None] < hcount[rest, None]) & (csize[None] <= qa[rest, None])).all(-1)
+        # which pivot sets fit a row depends on its counts, d and f0 only: once per pattern
+        pat, inv = np.unique(np.column_stack([hcount[rest], qa[rest], d[rest], f0[rest]]), axis=0,
+                             return_inverse=True)
+        hc, qp, dp, fp = pat[:, :m], pat[:, m : 2 * m], pat[:, 2 * m], pat[:, 2 * m + 1]
+        ok = ((configs.max(2)[None] < hc[:, None]) & (csize[None] <= qp[:, None])).all(-1)
         # a pivot set can only win with more f than the empty one
-        ok &= (npiv[None, :] > 0) & (np.minimum(kmax - npiv[None, :], d[rest, None]) > f0[rest, None])
-        pi, rc = np.nonzero(ok)
+        ok &= (npiv[None, :] > 0) & (np.minimum(kmax - npiv[None, :], dp[:, None]) > fp[:, None])
+        pi, rc = np.nonzero(ok[inv.reshape(-1)])
         rb = rest[pi]
         piv = np.where(configs[rc] >= 0,
                        idx[rb[:, None, None], np.arange(m)[None, :, None], np.maximum(configs[rc], 0)], -1)
@@ -528,75 +532,39 @@ def _budget(J, actuable, kmax, rC=None):
 
 
 def _pivot_greedy(piv, rb, b, a, idle, free, limb, target, ill):
-    """Greedy bases for (row, pivot set) pairs: ``f`` and the subsets (pivots ∪ ``T``).
+    """Greedy bases for (row, pivot set) pairs (:func:`handsearch.core.kernels.pivot_greedy`)."""
+    return kernels.pivot_greedy(piv, rb, b, a, idle, free, limb, target, ill, ROW_TOL, GUARD)
 
-    ``piv`` ``(R, m, q)``: per pair and limb its pivot columns (ascending, ``-1``
-    padded); pairs whose pivots turn out dependent get ``f = -1``.  Sets ``ill`` for
-    rows whose decisions fall within ``GUARD`` of ``ROW_TOL``.
-    """
-    R, m, q = piv.shape
-    rr = np.arange(R)
-    nc, kc, r6 = a.shape[1], a.shape[2], b.shape[2]
-    br, ar = b[rb], a[rb]
-    mask = np.zeros((R, nc), bool)
-    # orthonormalise each limb's pivots, carrying their b along (the same combinations)
-    qa_v = np.zeros((R, m, q, kc))
-    qb_v = np.zeros((R, m, q, r6))
-    npiv = (piv >= 0).sum((1, 2))
-    for i in range(m):
-        for k in range(q):
-            p = piv[:, i, k]
-            has = p >= 0
-            if not has.any():
-                continue
-            ps = np.maximum(p, 0)
-            va, vb = ar[rr, ps], br[rr, ps]
-            c = np.einsum("rkc,rc->rk", qa_v[:, i], va)
-            va = va - np.einsum("rk,rkc->rc", c, qa_v[:, i])
-            vb = vb - np.einsum("rk,rkc->rc", c, qb_v[:, i])
-            nr = np.linalg.norm(va, axis=1)
-            ill[rb[has & _ambiguous(nr, ROW_TOL)]] = True
-            has &= nr >= ROW_TOL
-            inv = np.where(has, 1.0 / np.maximum(nr, 1e-300), 0.0)[:, None]
-            qa_v[:, i, k], qb_v[:, i, k] = va * inv, vb * inv
-            mask[rr[has], p[has]] = True
-    pair_ok = mask.sum(1) == npiv
-    target = np.where(pair_ok, target, 0)
-    cnt = np.zeros(R, np.int64)
-    Q = np.zeros((R, r6, r6))
-    for j in range(nc):
-        i = limb[j]
-        v = br[:, j].copy()
-        isidle = idle[rb, j] & ~mask[:, j]
-        if isidle.any():
-            before = (piv[:, i] >= 0) & (piv[:, i] < j)  # a prefix of the pivots
-            c = np.einsum("rkc,rc->rk", qa_v[:, i], ar[:, j]) * before
-            res = np.linalg.norm(ar[:, j] - np.einsum("rk,rkc->rc", c, qa_v[:, i]), axis=1)
-            ill[rb[isidle & _ambiguous(res, ROW_TOL)]] = True
-            isidle &= res < ROW_TOL
-            v -= np.einsum("rk,rkc->rc", c, qb_v[:, i]) * isidle[:, None]
-        cand = (free[rb, j] | isidle) & (cnt < target)
-        if not cand.any():
-            continue
-        for _ in range(2):  # Gram-Schmidt, twice (reorthogonalisation)
-            v = v - np.einsum("rk,rkc->rc", np.einsum("rkc,rc->rk", Q, v), Q)
-        nr = np.linalg.norm(v, axis=1)
-        ill[rb[cand & _ambiguous(nr, ROW_TOL)]] = True
-        take = cand & (nr >= ROW_TOL)
-        t_idx = np.flatnonzero(take)
-        Q[t_idx, cnt[take]] = v[take] / nr[take, None]
-        mask[t_idx, j] = True
-        cnt += take
-    return np.where(pair_ok, cnt, -1), mask
+
+#: the Gram matrix's eigenvalues give the singular values to ``ε·σ_max² / σ`` (absolute):
+#: where the smallest kept one, or one near the rank tolerance, is below this share of
+#: ``σ_max`` the rows take the SVD (about 1e-9 relative error above it, far below 6 digits)
+GRAM_FLOOR = 1e-3
 
 
 def _dexterity(J0: np.ndarray) -> np.ndarray:
-    """``σ_min⁺ / σ_max`` of the closure matrix at the reference (0 where it is zero)."""
-    s0 = np.linalg.svd(_closure(J0), compute_uv=False)
+    """``σ_min⁺ / σ_max`` of the closure matrix ``A`` at the reference (0 where it is zero).
+
+    From the eigenvalues of ``A Aᵀ`` (a symmetric eigensolver: half the SVD's time), the SVD
+    where those lose the digits the table shows (:data:`GRAM_FLOOR`)."""
+    A = _closure(J0)
+    lam = np.linalg.eigvalsh(A @ np.swapaxes(A, 1, 2))[:, ::-1]
+    s0 = np.sqrt(np.maximum(lam, 0.0))
+    out, unsure = _dex_from(s0)
+    floor = GRAM_FLOOR * np.maximum(s0[:, :1], 1e-300)
+    unsure |= ((s0 > 0) & (s0 < floor)).any(-1)  # a small singular value: live or not, its digits are lost
+    if unsure.any():
+        out[unsure] = _dex_from(np.linalg.svd(A[unsure], compute_uv=False))[0]
+    return out
+
+
+def _dex_from(s0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Dexterity from singular values ``s0`` ``(B, k)`` (descending), and the rows without one."""
     tol0 = RANK_TOL * np.maximum(1.0, s0[:, :1])
     live = s0 > tol0
     smin = np.where(live, s0, np.inf).min(-1)
-    return np.where(live.any(-1), np.where(np.isfinite(smin), smin, 0.0) / np.maximum(s0[:, 0], 1e-300), 0.0)
+    out = np.where(live.any(-1), np.where(np.isfinite(smin), smin, 0.0) / np.maximum(s0[:, 0], 1e-300), 0.0)
+    return out, ~live.any(-1)
 
 
 def _noise(seed, row_seeds, B: int):
