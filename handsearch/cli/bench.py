@@ -55,7 +55,7 @@ from handsearch.design.space import load_space
 from handsearch.engine import numeric
 from handsearch.errors import HandsearchError
 
-__all__ = ["BASELINES", "add_parser", "agreement", "main", "pinocchio_rate", "run", "screen_rate"]
+__all__ = ["BASELINES", "add_parser", "agreement", "main", "pinocchio_rate", "reference_loop_s", "run", "screen_rate"]
 
 TWO = "search_spaces/two_finger.yaml"
 THREE = "search_spaces/three_finger.yaml"
@@ -297,31 +297,71 @@ def _peak_rss_mb() -> float:
     return max(own, kids) / 1024.0  # Linux: kilobytes
 
 
+def reference_loop_s() -> float:
+    """Seconds of a fixed pure-Python loop (best of 2): how fast this machine runs right now.
+
+    A shared machine's speed drifts, by up to 2x over an hour here; the bench prints this
+    beside its figures so that a reader can tell a slow spell from slow code."""
+    best = np.inf
+    for _ in range(2):
+        t = time.perf_counter()
+        s = 0
+        for i in range(3_000_000):
+            s += i * i
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def _round(seed: int, npin: int, quick: bool) -> dict:
+    """One round of the rates: the screens (best of 3 and 2 runs), the numpy path, the
+    Pinocchio baseline, and the machine's speed, measured back to back."""
+    out = {"reference_loop_s": reference_loop_s()}
+    out["two"] = screen_rate(TWO, 4096, 3, seed)
+    out["three"] = screen_rate(THREE, 2048, 2, seed)
+    out["numpy"] = _numpy_rate(TWO, 4096, seed)
+    out["pinocchio"] = pinocchio_rate(TWO, npin, seed, 2 if quick else 3)
+    out["ratio"] = out["two"]["rate"] / out["pinocchio"]["rate"]
+    return out
+
+
 def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
-    """Every figure of the table (see the module docstring) as one dict."""
-    # --quick times the screen on the same samples as the full run (a smaller batch screens
-    # slower per layout: its fixed costs weigh more), so its rates are the full run's
-    n2, n3, npin = 4096, 2048, (50 if quick else 200)
+    """Every figure of the table (see the module docstring) as one dict.
+
+    The rates are taken in rounds spread over the run (one with ``--quick``, three
+    otherwise: before, between and after the enumerations), each figure the best of its
+    rounds (as each rate is the best of several runs), every round's kept beside it; the
+    Pinocchio ratio is that of one round's two rates.  ``--quick`` times the screen on the
+    same samples as the full run (a smaller batch screens slower per layout: its fixed costs
+    weigh more), so its rates are the full run's."""
+    npin = 50 if quick else 200
     agree = (20 if quick else 2000) if agree is None else agree
     out: dict = {"machine": _machine(), "blas": blas(), "quick": quick, "kernels": kernels.path(),
                  "kernels_status": kernels.status()}
-    r2 = screen_rate(TWO, n2, 3, seed)
-    r3 = screen_rate(THREE, n3, 2, seed)
+    limit = 2048 if quick else None
+    rounds = [_round(seed, npin, quick)]
+    # enumerate: best of two alternating runs each (one in --quick): a wall time of a few
+    # seconds on a shared machine varies by a tenth from run to run
+    tries = []
+    for _ in range(1 if quick else 2):
+        tries.append((_enumerate(TWO, 1, limit), _enumerate(TWO, 2, limit)))
+        if not quick:
+            rounds.append(_round(seed, npin, quick))
+    best = lambda key: max((r[key] for r in rounds), key=lambda x: x["rate"])
+    r2, r3, rn = best("two"), best("three"), best("numpy")
     out["two_finger_layouts_per_s_per_core"] = r2["rate"]
     out["three_finger_budget_layouts_per_s_per_core"] = r3["rate"]
     out["screen_samples"] = [r2, r3]
-    rn = _numpy_rate(TWO, n2, seed)
     out["two_finger_numpy_layouts_per_s_per_core"] = rn["rate"]
     out["numpy_slowdown"] = r2["rate"] / rn["rate"]
-    pin = pinocchio_rate(TWO, npin, seed, 2 if quick else 3)
+    top = max(rounds, key=lambda r: r["ratio"])
+    pin = top["pinocchio"]
     out["pinocchio_layouts_per_s"] = pin["rate"]
-    out["ratio_vs_pinocchio"] = r2["rate"] / pin["rate"]
-    out["pinocchio_agrees"] = pin["agree"] == pin["checked"]
+    out["ratio_vs_pinocchio"] = top["ratio"]
+    out["pinocchio_agrees"] = all(r["pinocchio"]["agree"] == r["pinocchio"]["checked"] for r in rounds)
     out["pinocchio"] = pin
-    limit = 2048 if quick else None
-    # best of two alternating runs each (one in --quick), as the rates are best of several:
-    # a wall time of a few seconds on a shared machine varies by a tenth from run to run
-    tries = [(_enumerate(TWO, 1, limit), _enumerate(TWO, 2, limit)) for _ in range(1 if quick else 2)]
+    out["rounds"] = [{"reference_loop_s": r["reference_loop_s"], "two_finger": r["two"]["rate"],
+                      "three_finger_budget": r["three"]["rate"], "two_finger_numpy": r["numpy"]["rate"],
+                      "pinocchio": r["pinocchio"]["rate"], "ratio_vs_pinocchio": r["ratio"]} for r in rounds]
     e1 = min((t[0] for t in tries), key=lambda e: e["wall_s"])
     e2 = min((t[1] for t in tries), key=lambda e: e["wall_s"])
     out["enumerate_two_finger_jobs2_s"] = e2["wall_s"]
@@ -340,6 +380,8 @@ def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
     out["agreement"] = ag
     out["screening_agrees_with_full_engine"] = all(a["agree"] + a["flagged"] == a["checked"] for a in ag)
     out["peak_rss_mb"] = _peak_rss_mb()
+    loops = [r["reference_loop_s"] for r in out["rounds"]]
+    out["reference_loop_s"] = {"min": min(loops), "max": max(loops)}
     return out
 
 
@@ -374,6 +416,14 @@ def _table(r: dict) -> list[str]:
         out.append(f"{x['space']}: {x['layouts']} layouts (seeded uniform sample); LAPACK's SVD and eigh take "
                    f"{100 * x['lapack_share']:.0f} % of the screen, {1e6 * x['lapack_s'] / x['layouts']:.0f} us "
                    f"per layout (alone they would allow {x['lapack_ceiling']:.0f} layouts/s)")
+    ref = r.get("reference_loop_s")
+    if ref:
+        out.append(f"machine speed during the rates: a fixed Python loop took {ref['min']:.2f}-{ref['max']:.2f} s "
+                   "(lower is faster); rates are the best of "
+                   f"{len(r['rounds'])} round(s): " + "; ".join(
+                       f"{x['two_finger']:.0f} / {x['three_finger_budget']:.0f} / {x['two_finger_numpy']:.0f} "
+                       f"layouts/s, ratio {x['ratio_vs_pinocchio']:.1f} (loop {x['reference_loop_s']:.2f} s)"
+                       for x in r["rounds"]))
     if r.get("numpy_slowdown"):
         out.append(f"the compiled kernels screen two_finger {r['numpy_slowdown']:.1f}x as fast as the numpy path "
                    "(HANDSEARCH_KERNELS=numpy), with the same floats")

@@ -94,6 +94,20 @@ def exp6(x, th, st, ct, t3, g, W, W2, V):
     g[3, 3] = 1.0
 
 
+@inline
+def _identity_step(x, G):
+    """``exp(x) = I`` and ``G I`` gives ``G``'s values (the numpy path multiplies anyway:
+    the same floats but for the sign of a zero): ``x`` is exactly zero and ``G`` finite."""
+    for c in range(6):
+        if x[c] != 0.0:
+            return False
+    for r in range(3):
+        for c in range(4):
+            if not np.isfinite(G[r, c]):
+                return False
+    return True
+
+
 @jit
 def _limb_row(tw, xi, th, st, ct, t3, J, gl, G, G2, E, W, W2, V):
     """One layout of ``limbs``: ``J`` ``(m, KC, 6)`` and ``gl`` ``(m, 4, 4)``; ``th, st, ct,
@@ -116,6 +130,8 @@ def _limb_row(tw, xi, th, st, ct, t3, J, gl, G, G2, E, W, W2, V):
             J[i, j, 3] = mv3(G, x[3], x[4], x[5], 0) + (p1 * w2 - p2 * w1)
             J[i, j, 4] = mv3(G, x[3], x[4], x[5], 1) + (p2 * w0 - p0 * w2)
             J[i, j, 5] = mv3(G, x[3], x[4], x[5], 2) + (p0 * w1 - p1 * w0)
+            if _identity_step(xi[i, j], G):  # a padding column: exp(0) = I, G I = G
+                continue
             q = i * kc + j
             exp6(xi[i, j], th[q], st[q], ct[q], t3[q], E, W, W2, V)
             mm4(G, E, G2)
