@@ -327,8 +327,8 @@ def _round(seed: int, npin: int, quick: bool) -> dict:
 def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
     """Every figure of the table (see the module docstring) as one dict.
 
-    The rates are taken in rounds spread over the run (one with ``--quick``, three
-    otherwise: before, between and after the enumerations), each figure the best of its
+    The rates are taken in rounds spread over the run (two with ``--quick``: before and
+    after its enumerations; three otherwise: before, between and after them), each figure the best of its
     rounds (as each rate is the best of several runs), every round's kept beside it; the
     Pinocchio ratio is that of one round's two rates.  ``--quick`` times the screen on the
     same samples as the full run (a smaller batch screens slower per layout: its fixed costs
@@ -344,8 +344,7 @@ def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
     tries = []
     for _ in range(1 if quick else 2):
         tries.append((_enumerate(TWO, 1, limit), _enumerate(TWO, 2, limit)))
-        if not quick:
-            rounds.append(_round(seed, npin, quick))
+        rounds.append(_round(seed, npin, quick))
     best = lambda key: max((r[key] for r in rounds), key=lambda x: x["rate"])
     r2, r3, rn = best("two"), best("three"), best("numpy")
     out["two_finger_layouts_per_s_per_core"] = r2["rate"]
@@ -447,7 +446,8 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--layouts", type=int, default=4096,
                    help="candidates sampled with SPACE, screened as one batch of distinct layouts (default 4096)")
     p.add_argument("--repeat", type=int, default=3, help="repetitions with SPACE, best kept (default 3)")
-    p.add_argument("--quick", action="store_true", help="small samples, limited enumerations (under a minute)")
+    p.add_argument("--quick", action="store_true",
+                   help="the rates on the full samples in two rounds, limited enumerations, a small judge sample (about a minute)")
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     p.add_argument("--agree", type=int, default=None,
                    help="layouts per space compared with the judge (default 2000; 40 with --quick)")

@@ -279,6 +279,26 @@ def _kernel_task() -> tuple[str, str | None]:
     return kernels.path(), kernels.fallback_notice()
 
 
+def _submit(pool, fn, tasks) -> list:
+    """``fn`` over ``tasks`` in the pool (futures; without a pool, the tasks themselves, run
+    by :func:`_steal`)."""
+    if pool is None:
+        return [(fn, t) for t in tasks]
+    return [(fn, t, pool.submit(fn, t)) for t in tasks]
+
+
+def _steal(submitted: list) -> None:
+    """Wait for :func:`_submit`'s tasks, running here every one the pool has not started (the
+    parent is idle otherwise: the drawings are the pool's last work); errors surface here."""
+    for item in submitted:
+        fn, task, *fut = item
+        if not fut or fut[0].cancel():
+            fn(task)
+    for item in submitted:
+        if len(item) == 3 and not item[2].cancelled():
+            item[2].result()
+
+
 def _map(pool, fn, tasks) -> Iterator:
     """``fn`` over ``tasks``, results in order: a pool gets every task now (its workers start
     at once, the results wait for the caller); without one, each runs as it is read."""
@@ -387,6 +407,10 @@ class _Refiner:
                 fresh.append(k)
         full = stage == "full"
         # the full analysis starts from the judge's result and figures (figures of this run only)
+        # the costliest first (most joints: the longest analyses), so that the pool's workers
+        # finish together; the results are stored by key, whatever the order
+        cost = {k: int(self.base.iat[self.pos[k], self.base.columns.get_loc("n_joints")]) for k in fresh}
+        fresh = sorted(fresh, key=lambda k: -cost[k])
         tasks = [(k, self.base.iloc[self.pos[k]].to_dict(), self.seed, full, self.judged.get(k) if full else None,
                   self.figures.pop(k, None) if full else None) for k in fresh]
         results = _map(self.pool, _full_task, tasks)
@@ -619,7 +643,7 @@ def enumerate_space(
 
         def draw(head: pd.DataFrame) -> None:
             tasks = _draw_tasks(head, cat, space, out) if report else []
-            drawing[:] = [tasks, _map(pool, _draw_task, tasks)]
+            drawing[:] = [tasks, _submit(pool, _draw_task, tasks)]
 
         ranked = ref.run(draw)
         t_full = time.perf_counter() - t2
@@ -651,8 +675,7 @@ def enumerate_space(
             html.write_report(ranked, out, title, counts, details, warning=warning)
         versions = _versions()
         drawn, results = drawing
-        for _ in results:  # the drawings' errors surface here
-            pass
+        _steal(results)  # the drawings' errors surface here
         if report and _drawn_as(ranked.head(top), out) != [t[1:] for t in drawn]:  # run() says it cannot be
             log.warning("the top changed after it was drawn: drawing it again")
             for _ in _map(pool, _draw_task, _draw_tasks(ranked.head(top), cat, space, out)):
