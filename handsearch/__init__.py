@@ -28,8 +28,8 @@ if TYPE_CHECKING:  # pragma: no cover - types only
     from handsearch.algebra.subgroups import Product
     from handsearch.analysis.actuators import ActuatorReport
     from handsearch.analysis.analyze import AnalysisResult, ClaimCheck
-    from handsearch.design.optimise import SearchResult
-    from handsearch.design.pipeline import RunSummary
+    from handsearch.design.exhaustive import RunSummary
+    from handsearch.design.search import SearchResult
     from handsearch.design.space import Space
     from handsearch.model.spec import HandSpec
 
@@ -144,7 +144,7 @@ def enumerate_space(
     >>> list(run.table["rank"].head(3)), run.to_dict()["counts"]["screened"]
     ([1, 2, 3], 36)
     """
-    from handsearch.design.pipeline import enumerate_space as _enumerate
+    from handsearch.design.exhaustive import enumerate_space as _enumerate
 
     return _enumerate(space, out, jobs=jobs, top=top, seed=seed, limit=limit, progress=progress,
                       judge_limit=judge_limit, time_limit=time_limit)
@@ -157,7 +157,7 @@ def search(
     """What ``handsearch search`` does: a guided (optuna) search, resumable, ranked by the judge.
 
     Returns the optuna study (``.study``) and the ranked table (``.table``, a DataFrame);
-    ``options`` are those of :func:`handsearch.design.optimise.search` (``sampler``,
+    ``options`` are those of :func:`handsearch.design.search.search` (``sampler``,
     ``timeout``, ``storage``, ``jobs`` …).  Re-running with the same ``out`` continues the study.
 
     >>> import tempfile
@@ -165,7 +165,7 @@ def search(
     >>> len(res.study.trials), list(res.table.columns[:2])
     (8, ['rank', 'key'])
     """
-    from handsearch.design.optimise import search as _search
+    from handsearch.design.search import search as _search
 
     return _search(space, trials=trials, seed=seed, out=out, **options)
 

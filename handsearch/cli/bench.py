@@ -49,7 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from handsearch.core import kernels
-from handsearch.design import generate
+from handsearch.design.layouts import build_hand, catalog, joint_names, layout_key, sample_layouts
 from handsearch.design.screen import choice_arrays, screen
 from handsearch.design.space import load_space
 from handsearch.engine import numeric
@@ -83,14 +83,14 @@ def _layouts(cat, n: int, seed: int, fingers: int | None = None) -> np.ndarray:
     exhaustive space are its simplest (fewest joints) and screen faster than the space as a
     whole (two_finger: 5,300 against 3,900 layouts/s), so they would overstate the rate.
     """
-    groups = generate.sample_layouts(cat, n, seed)
+    groups = sample_layouts(cat, n, seed)
     L = groups[fingers] if fingers in groups else max(groups.values(), key=len)
     return np.unique(L, axis=0)
 
 
 def screen_rate(space: str, layouts: int = 4096, repeat: int = 3, seed: int = 0) -> dict:
     """Best-of-``repeat`` screen rate (generic configurations) in layouts/s."""
-    cat = generate.catalog(load_space(space))
+    cat = catalog(load_space(space))
     L = _layouts(cat, layouts, seed)
     screen(cat, L[: min(64, len(L))], seed=seed)  # warm caches (choice arrays, the kernels' first calls)
     best = np.inf
@@ -134,7 +134,7 @@ def _joint_values(cat, ca, row, theta, scale) -> dict:
     out = {}
     kc = ca.kc
     for i, c in enumerate(row):
-        names = generate.joint_names(cat, row)[i]
+        names = joint_names(cat, row)[i]
         for j, nm in enumerate(names):
             v = float(theta[i * kc + j])
             out[nm] = v if ca.rot[c, j] else v * scale
@@ -175,14 +175,14 @@ def pinocchio_rate(space: str = TWO, layouts: int = 200, seed: int = 0, repeat: 
     """
     from handsearch.engine.pinocchio_bridge import RANK_RTOL, build_pinocchio, configuration
 
-    cat = generate.catalog(load_space(space))
+    cat = catalog(load_space(space))
     ca = choice_arrays(cat)
     L = _layouts(cat, layouts, seed)
     screen(cat, L[:64], seed=seed)
     t = time.perf_counter()
     r = screen(cat, L, seed=seed)
     t_screen = time.perf_counter() - t
-    hands = [generate.build_hand(cat, row, actuated=r.actuated_names(cat, L, b)) for b, row in enumerate(L)]
+    hands = [build_hand(cat, row, actuated=r.actuated_names(cat, L, b)) for b, row in enumerate(L)]
 
     def run():
         agree = checked = 0
@@ -218,14 +218,14 @@ def agreement(space: str, n: int, seed: int = 1) -> dict:
     Compared where the screen converged and the judge reached a regular point of the
     closure manifold (elsewhere both give upper bounds only).
     """
-    cat = generate.catalog(load_space(space))
-    groups = generate.sample_layouts(cat, n, seed)
+    cat = catalog(load_space(space))
+    groups = sample_layouts(cat, n, seed)
     checked = agree = flagged = 0
     bad = []
     for L in groups.values():
         r = screen(cat, L, seed=seed)
         for b, row in enumerate(L):
-            hand = generate.build_hand(cat, row, actuated=r.actuated_names(cat, L, b))
+            hand = build_hand(cat, row, actuated=r.actuated_names(cat, L, b))
             F = numeric.figures(hand)
             if not (r.converged[b] and any(F.regular)):
                 continue
@@ -235,7 +235,7 @@ def agreement(space: str, n: int, seed: int = 1) -> dict:
             elif r.ill_conditioned[b]:  # the screen flagged its own figure as uncertain
                 flagged += 1
             elif len(bad) < 5:
-                bad.append(generate.layout_key(cat, row))
+                bad.append(layout_key(cat, row))
     return {"space": space, "sampled": n, "checked": checked, "agree": agree, "flagged": flagged,
             "disagreeing": bad}
 

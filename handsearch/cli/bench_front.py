@@ -63,7 +63,7 @@ def dominated_share(front: np.ndarray, other: np.ndarray) -> float:
 
 def _points(table: pd.DataFrame, objectives, judged_only: bool) -> np.ndarray:
     """Objective values of the feasible (judged) rows, in minimisation form."""
-    from handsearch.design.score import JUDGED
+    from handsearch.design.ranking import JUDGED
 
     df = table[table["feasible"].astype(str).str.lower().isin(["true", "1"])]
     if judged_only:
@@ -83,8 +83,8 @@ def bench_front(continuous: str = "search_spaces/three_finger_continuous.yaml",
                 discrete: str = "search_spaces/three_finger.yaml", samples: int = 2000, seeds: int = 1,
                 first_seed: int = 0, jobs: int = 1) -> pd.DataFrame:
     """One row per seed (see the module docstring)."""
-    from handsearch.design.optimise import search
-    from handsearch.design.pipeline import enumerate_space
+    from handsearch.design.exhaustive import enumerate_space
+    from handsearch.design.search import search
     from handsearch.design.space import load_space
 
     sp = load_space(continuous, search=True)

@@ -78,7 +78,7 @@ def tied_top(df: pd.DataFrame, cols: list[str], top: int) -> tuple[list[str], li
     (['a', 'b', 'c', 'd'], ['a', 'b'])
     """
     vals = df[cols].to_numpy()
-    from handsearch.design.score import JUDGED
+    from handsearch.design.ranking import JUDGED
 
     judged = df["stage"].isin(JUDGED).to_numpy() if "stage" in df else np.ones(len(df), bool)
 
@@ -98,7 +98,7 @@ def _one(task) -> dict:
     space, sampler, seed, evals, top, batch, judge, local = task
     import optuna
 
-    from handsearch.design.optimise import distinct_rows, search
+    from handsearch.design.search import distinct_rows, search
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     with tempfile.TemporaryDirectory() as d:
@@ -207,7 +207,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from handsearch.design.samplers import SAMPLERS
+    from handsearch.design.search._optuna.samplers import SAMPLERS
 
     samplers = tuple(args.sampler or ["tpe"])
     for s in samplers:

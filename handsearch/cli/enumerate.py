@@ -1,11 +1,11 @@
-"""``handsearch enumerate SPACE``: the command over :func:`handsearch.design.pipeline.enumerate_space`."""
+"""``handsearch enumerate SPACE``: the command over :func:`handsearch.design.exhaustive.enumerate_space`."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from handsearch.design import pipeline
+from handsearch.design import exhaustive
 from handsearch.errors import HandsearchError
 
 __all__ = ["add_parser", "main", "run"]
@@ -36,10 +36,10 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
                    help="stop refining and analysing the top after S seconds (default: no limit)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    p.add_argument("--layout-timeout", type=float, default=pipeline.LAYOUT_TIMEOUT, metavar="S",
+    p.add_argument("--layout-timeout", type=float, default=exhaustive.LAYOUT_TIMEOUT, metavar="S",
                    help="time limit of one layout's judge or full analysis, seconds (0: none; default 600); "
                    "a layout past it, or whose analysis fails, is recorded as failed and the run goes on")
-    p.add_argument("--chunk-size", type=int, default=pipeline.CHUNK, help=argparse.SUPPRESS)
+    p.add_argument("--chunk-size", type=int, default=exhaustive.CHUNK, help=argparse.SUPPRESS)
 
 
 def run(args) -> int:
@@ -52,7 +52,7 @@ def run(args) -> int:
         raise HandsearchError(f"--judge-limit must be >= 0, got {args.judge_limit}")
     if args.time_limit is not None and not args.time_limit >= 0:
         raise HandsearchError(f"--time-limit must be >= 0 seconds, got {args.time_limit}")
-    res = pipeline.enumerate_space(args.space, args.out, args.jobs, args.top, args.seed, args.limit,
+    res = exhaustive.enumerate_space(args.space, args.out, args.jobs, args.top, args.seed, args.limit,
                                    progress=not args.no_progress, chunk_size=args.chunk_size,
                                    layout_timeout=args.layout_timeout or None,
                                    judge_limit=args.judge_limit, time_limit=args.time_limit)

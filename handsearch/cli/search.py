@@ -1,7 +1,7 @@
 """``handsearch search SPACE`` and ``handsearch report RUN`` (argparse front ends).
 
-The work is done by :func:`handsearch.design.optimise.search` and
-:func:`handsearch.design.outputs.rebuild`; this module parses options and prints summaries.
+The work is done by :func:`handsearch.design.search.search` and
+:func:`handsearch.design.search.outputs.rebuild`; this module parses options and prints summaries.
 """
 
 from __future__ import annotations
@@ -61,8 +61,8 @@ def _search_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_search(args) -> int:
     """Run ``search`` from parsed arguments; prints a summary, returns the exit code."""
-    from handsearch.design.optimise import search
-    from handsearch.design.samplers import SAMPLERS
+    from handsearch.design.search import search
+    from handsearch.design.search._optuna.samplers import SAMPLERS
 
     if args.sampler not in SAMPLERS:
         raise HandsearchError(f"--sampler: unknown sampler {args.sampler!r} (expected one of {', '.join(SAMPLERS)})")
@@ -89,7 +89,7 @@ def _print_table(df) -> None:
 
 
 def run_report(args) -> int:
-    from handsearch.design.outputs import rebuild
+    from handsearch.design.search.outputs import rebuild
 
     table, counts, out = rebuild(args.run, storage=args.storage, study=args.study, jobs=args.jobs, top=args.top)
     print(f"{out}: {counts.get('trials', 0)} trials, {counts.get('distinct', 0)} distinct layouts; rebuilt from the study")

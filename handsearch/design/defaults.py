@@ -5,5 +5,5 @@ from __future__ import annotations
 
 __all__ = ["BATCH", "SAMPLERS"]
 
-SAMPLERS = ("tpe", "nsga2", "random", "gp")  #: the search's samplers (handsearch.design.samplers)
+SAMPLERS = ("tpe", "nsga2", "random", "gp")  #: the search's samplers (handsearch.design.search._optuna.samplers)
 BATCH = 16  #: trials asked per batch (never depends on --jobs)

@@ -266,7 +266,7 @@ def contained_in_motion(hand: HandSpec, product: Product, seed: int = 0, locked=
     """Only the containment half of :func:`check`: is ``product`` inside the motion set?
 
     ``finite``, ``first-order`` or ``no`` (same sampling and thresholds as :func:`check`,
-    fewer directions): what :mod:`handsearch.design.primitives` needs, at half the cost.
+    fewer directions): what :mod:`handsearch.design.space.primitives` needs, at half the cost.
 
     Examples
     --------

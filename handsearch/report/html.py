@@ -51,8 +51,10 @@ def _status(d: dict) -> str:
 
 
 def write_report(df: pd.DataFrame, out: Path, title: str, counts: dict, details: list[dict],
-                 warning: str | None = None) -> None:
-    """``report.html``: summary, the ``warning`` (if any), top table and, per top layout, drawing and analysis."""
+                 warning: str | None = None, summary: str | None = None, images: tuple = ()) -> None:
+    """``report.html``: the ``summary`` line and ``images`` (``(file, alt text)`` pairs) when
+    given, the counts, the ``warning`` (if any), top table and, per top layout, drawing and
+    analysis."""
     cols = [c for c in MD_COLUMNS if c in df.columns]
     head = "".join(f"<th>{html.escape(c)}</th>" for c in cols)
     body = []
@@ -79,11 +81,14 @@ def write_report(df: pd.DataFrame, out: Path, title: str, counts: dict, details:
             f"<h3>primitives</h3><ul>{prims or '<li>none targeted</li>'}</ul>"
             f"<h3>derivation</h3>{_derivation_html(a.get('derivation', []))}</section>"
         )
-    summary = html.escape(
+    counted = html.escape(
         f"{counts.get('raw')} raw option combinations, {counts.get('candidates')} candidates, "
         f"{counts.get('unique')} unique layouts; {counts.get('screened')} screened, "
         f"{counts.get('feasible')} feasible, {counts.get('full')} fully analysed."
     )
+    lead = f"<p>{html.escape(summary)}</p>" if summary else ""
+    if images:
+        lead += "<p>" + "".join(f"<img src='{html.escape(f)}' alt='{html.escape(a)}'>" for f, a in images) + "</p>"
     warn = f"<p class='warning'><b>Warning:</b> {html.escape(warning)}.</p>" if warning else ""
     doc = f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{html.escape(title)}</title>
@@ -92,7 +97,7 @@ table{{border-collapse:collapse;font-size:12px}} .wide{{overflow-x:auto}}
 td,th{{border:1px solid #ccc;padding:2px 5px;white-space:nowrap}} section{{border-top:1px solid #999;margin-top:1em}}
 code{{font-size:12px}} .deriv{{font-size:12px}} pre{{background:#f6f6f6;padding:4px;overflow-x:auto}}
 .rule{{color:#666}} .warning{{background:#fff3cd;border:1px solid #e0b000;padding:4px}}</style></head><body>
-<h1>{html.escape(title)}</h1><p>{summary}</p>{warn}
+<h1>{html.escape(title)}</h1>{lead}<p>{counted}</p>{warn}
 <div class="wide"><table><tr>{head}</tr>{''.join(body)}</table></div>
 {''.join(sections)}
 </body></html>

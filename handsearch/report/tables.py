@@ -51,17 +51,18 @@ def _md_cell(v) -> str:
 
 
 def write_markdown(df: pd.DataFrame, out: Path, title: str, counts: dict, rows: int = MD_ROWS,
-                   warning: str | None = None) -> None:
-    """``ranked.md``: counts, the ``warning`` (if any) and the first ``rows`` rows."""
+                   warning: str | None = None, summary: str | None = None) -> None:
+    """``ranked.md``: the ``warning`` (if any), the ``summary`` line (default: the counts)
+    and the first ``rows`` rows."""
     cols = [c for c in MD_COLUMNS if c in df.columns]
     lines = [f"# {title}", ""]
     if warning:
         lines += [f"> **Warning:** {warning}.", ""]
-    lines.append(
+    lines.append(summary or (
         f"{counts.get('raw', '?')} raw option combinations, {counts.get('candidates', '?')} candidate layouts, "
         f"{counts.get('unique', '?')} unique after palm symmetries; {counts.get('screened', len(df))} screened, "
         f"{counts.get('feasible', '?')} feasible, top {counts.get('full', 0)} fully analysed."
-    )
+    ))
     lines += ["", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for _, r in df.head(rows).iterrows():
         lines.append("| " + " | ".join(_md_cell(r[c]) for c in cols) + " |")

@@ -1,0 +1,166 @@
+"""``enumerate_space``: the stages of an exhaustive run, one after the other."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from handsearch.core.files import ensure_dir
+from handsearch.design import export, layouts
+from handsearch.design.exhaustive._refine import Refiner, top_warning
+from handsearch.design.exhaustive._tasks import (
+    CHUNK,
+    kernel_path,
+    prepare_checkpoint,
+    screen_stage,
+    tasks,
+)
+from handsearch.design.screen import SCREEN_VERSION
+from handsearch.design.space import Space, load_space
+from handsearch.design.workers import LAYOUT_TIMEOUT, Pool
+from handsearch.report import tables
+
+log = logging.getLogger("handsearch.design.exhaustive")
+
+
+@dataclass(frozen=True, slots=True)
+class RunSummary:
+    """What :func:`enumerate_space` returns: the output folder, counts, timings, the ranked
+    table and the warning the outputs carry (``None`` when the top is verified in full)."""
+
+    out: Path
+    counts: dict
+    timings: dict
+    table: pd.DataFrame
+    warning: str | None = None
+
+    def to_dict(self) -> dict:
+        """The run's folder, counts, timings and warning (the table is :attr:`table`)."""
+        return {"out": str(self.out), "counts": dict(self.counts), "timings": dict(self.timings),
+                "warning": self.warning}
+
+
+def _top_hands(cat: layouts.Catalog, space: Space, head: pd.DataFrame) -> dict:
+    """The hands of the top rows, by key, named by rank."""
+    return {r["key"]: layouts.build_hand(cat, [int(c) for c in str(r["choices"]).split()],
+                                         actuated=tuple(str(r["actuated"]).split()),
+                                         name=f"{space.name}-rank-{int(r['rank']):04d}")
+            for _, r in head.iterrows()}
+
+
+def _counts(cat: layouts.Catalog, space: Space, ranked: pd.DataFrame, ref: Refiner, total: int, limit,
+            screened_now: int, streamed_now: int) -> dict:
+    n = len(ranked)
+    counts = {
+        "raw": cat.raw, "candidates": int(sum(cat.segment_sizes)), "streamed": total,
+        "unique": n if limit is None and space.sample is None else None,
+        "screened": n, "screened_now": screened_now, "streamed_now": streamed_now,
+        "feasible": int(ranked["feasible"].sum()) if n else 0,
+        "full": int((ranked["stage"] == "full").sum()) if n else 0,
+        "reference_singular": int(ranked["reference_singular"].sum()) if n else 0,
+        "not_converged": int((~ranked["converged"].astype(bool)).sum()) if n else 0,
+        **ref.counts(ranked),
+    }
+    return counts
+
+
+def _failed(ref: Refiner) -> list[dict]:
+    full = {**ref.judged, **ref.final}
+    return [{"key": k, "failure": d.get("failure", "")} for k, d in sorted(full.items()) if d.get("stage") == "failed"]
+
+
+def enumerate_space(
+    space: str | Path,
+    out: str | Path | None = None,
+    jobs: int = 1,
+    top: int | None = None,
+    seed: int | None = None,
+    limit: int | None = None,
+    progress: bool = False,
+    chunk_size: int = CHUNK,
+    report: bool = True,
+    layout_timeout: float | None = LAYOUT_TIMEOUT,
+    judge_limit: int | None = None,
+    time_limit: float | None = None,
+) -> RunSummary:
+    """Screen every layout of the design-space file ``space``, rank, verify the top, write
+    the outputs (see :mod:`handsearch.design.exhaustive`); returns the ranked table.
+
+    Stages: screen (the chunks the checkpoint lacks), refine (:class:`Refiner`: the batched
+    finite test, the judge and the full analysis of the top), export (tables, the top's hand
+    files and drawings, the report, the manifest).
+
+    ``judge_limit`` (layouts judged at most) and ``time_limit`` (seconds of refinement and
+    full analysis, checked between batches) stop the refinement early: the counts then say
+    ``top_stable: false`` and ``stopped_by``, and every output warns.  ``progress`` draws
+    progress bars on stderr (the command line's default).
+    """
+    t0 = time.perf_counter()
+    space_path = space
+    sp = load_space(space_path)
+    seed = sp.seed if seed is None else seed
+    top = sp.top if top is None else top
+    out = Path(out) if out is not None else Path("results") / sp.name
+    ensure_dir(out)
+    ck = out / "checkpoint"
+    cat = layouts.catalog(sp)
+    todo, total = tasks(cat, seed, chunk_size, limit)
+    t_cat = time.perf_counter() - t0
+
+    with Pool(jobs, sp, layout_timeout) as pool:
+        path = kernel_path(pool)
+        prepare_checkpoint(ck, {"space": sp.digest, "seed": seed, "chunk_size": chunk_size, "limit": limit,
+                                "tasks": len(todo), "screen": SCREEN_VERSION, "kernels": path})
+        df, screened_now, streamed_now, t_screen = screen_stage(sp, todo, total, ck, pool, progress)
+        t2 = time.perf_counter()
+        ref = Refiner(sp, df, ck, pool, seed, top, progress, judge_limit, time_limit)
+        drawing: list = []  # the top's drawings, queued as soon as the top is final
+
+        def draw(head: pd.DataFrame) -> None:
+            if report:
+                drawing[:] = [head, pool.queue(export.draw, export.draw_tasks(head, _top_hands(cat, sp, head), out))]
+
+        ranked = ref.run(draw)
+        t_full = time.perf_counter() - t2
+
+        t3 = time.perf_counter()
+        counts = _counts(cat, sp, ranked, ref, total, limit, screened_now, streamed_now)
+        failed = _failed(ref)
+        counts["failed"] = len(failed)
+        warning = top_warning(counts, top)
+        if warning:  # the CLI prints it (RunSummary.warning); every output file carries it
+            log.info("%s", warning)
+        head = ranked.head(top)
+        hands = _top_hands(cat, sp, head)
+        details = export.write_top(head, hands, {**ref.judged, **ref.final}, sp, seed, out)
+        export.write_outputs(ranked, out, f"handsearch enumerate {sp.name}", counts, details, warning=warning,
+                             report=report)
+        versions = export.versions()
+        if drawing:
+            drawn, queued = drawing
+            pool.finish(queued)  # the drawings' errors surface here
+            if list(drawn["key"]) != list(head["key"]):  # run() says it cannot be
+                log.warning("the top changed after it was drawn: drawing it again")
+                list(pool.map(export.draw, export.draw_tasks(head, hands, out)))
+    t_export = time.perf_counter() - t3
+    timings = {"catalog_s": round(t_cat, 3), "screen_s": round(t_screen, 3),
+               "screen_rate_per_core": round(screened_now / max(t_screen, 1e-9) / jobs) if screened_now else None,
+               **{k: round(v, 3) for k, v in ref.timings.items()}, "refine_s": round(t_full, 3),
+               "export_s": round(t_export, 3), "total_s": round(time.perf_counter() - t0, 3)}
+    manifest = {
+        "space": str(space_path), "space_name": sp.name, "space_sha256": sp.digest, "seed": seed,
+        "top": top, "limit": limit, "judge_limit": judge_limit, "time_limit": time_limit, "jobs": jobs,
+        "chunk_size": chunk_size, "mode": "sample" if sp.sample else "exhaustive",
+        "symmetries": [s.name for s in cat.symmetries], "counts": counts, "timings": timings,
+        "versions": versions, "columns": list(ranked.columns),
+        "rank_by": [str(k) for k in sp.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "layout_timeout_s": layout_timeout, "failed": failed, "kernels": path,
+    }
+    if warning:
+        manifest["warning"] = warning
+    tables.write_manifest(out, manifest)
+    return RunSummary(out, counts, timings, ranked, warning)

@@ -1,0 +1,169 @@
+"""The screen stage of ``enumerate``: the candidate stream cut into tasks, each screened in a
+worker and written to the checkpoint, and the checkpoint's bookkeeping."""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import NamedTuple
+
+import pandas as pd
+
+from handsearch.core import kernels
+from handsearch.core.files import atomic_parquet, atomic_write
+from handsearch.design import layouts, ranking
+from handsearch.design.layouts import Catalog
+from handsearch.design.screen import screen
+from handsearch.design.space import Space
+from handsearch.design.workers import Pool, worker_catalog
+
+log = logging.getLogger("handsearch.design.exhaustive")
+
+#: default chunk size (candidate layouts per screened batch of an exhaustive space: about a
+#: third are distinct layouts; a screen call costs some 20 ms whatever its size, so larger
+#: batches screen faster, and a space still splits into enough tasks for every worker)
+CHUNK = 8192
+SAMPLE_CHUNK = 2048  #: samples per screened batch of a sampled space, at most (every one distinct)
+
+
+class ScreenTask(NamedTuple):
+    """One batch of the stream: a chunk of an exhaustive space (``payload``: its parts) or
+    ``payload`` seeded samples of a sampled one; screened with the seed ``(seed, index)``."""
+
+    kind: str  #: ``enum`` or ``sample``
+    index: int
+    payload: object
+    seed: int
+
+    @property
+    def size(self) -> int:
+        """Candidates of the task."""
+        return self.payload if self.kind == "sample" else sum(b - a for _, a, b in self.payload)
+
+
+class ScreenJob(NamedTuple):
+    task: ScreenTask
+    checkpoint: Path
+
+
+def tasks(cat: Catalog, seed: int, chunk_size: int, limit: int | None) -> tuple[list[ScreenTask], int]:
+    """The stream's tasks (a fixed cut: it never depends on ``jobs``) and their candidates."""
+    sp = cat.space
+    if sp.sample is not None:
+        n = sp.sample if limit is None else min(sp.sample, limit)
+        out, i = [], 0
+        while n > 0:
+            k = min(chunk_size, SAMPLE_CHUNK, n)
+            out.append(ScreenTask("sample", i, k, seed))
+            n -= k
+            i += 1
+        return out, sum(t.size for t in out)
+    out, total = [], 0
+    for ch in layouts.chunks(cat, chunk_size):
+        parts = ch.parts
+        if limit is not None:
+            room = limit - total
+            if room <= 0:
+                break
+            cut, acc = [], 0
+            for s, a, b in parts:
+                take = min(b - a, room - acc)
+                if take > 0:
+                    cut.append((s, a, a + take))
+                    acc += take
+            parts = tuple(cut)
+        t = ScreenTask("enum", ch.index, parts, seed)
+        out.append(t)
+        total += t.size
+    return out, total
+
+
+def screen_task(task: ScreenTask) -> pd.DataFrame:
+    """The screen rows of one task (its distinct layouts: orbit representatives)."""
+    cat = worker_catalog()
+    if task.kind == "enum":
+        L = layouts.chunk_layouts(cat, layouts.Chunk(task.index, task.payload))
+        groups = [L[layouts.canonical_mask(cat, L)]] if len(L) else []
+    else:
+        groups = list(layouts.sample_layouts(cat, task.payload, task.seed, task.index).values())
+    frames = [ranking.screen_table(cat, L, screen(cat, L, seed=[task.seed, task.index])) for L in groups if len(L)]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def _chunk_file(ck: Path, index: int) -> Path:
+    return ck / f"chunk-{index:06d}.parquet"
+
+
+def screen_chunk(job: ScreenJob) -> tuple[int, int]:
+    """:func:`screen_task`, its rows written to the checkpoint by the worker (atomically: a
+    killed run never leaves part of a chunk), so the parent neither unpickles nor writes
+    them.  Returns the chunk's index and row count."""
+    df = screen_task(job.task)
+    atomic_parquet(df, _chunk_file(job.checkpoint, job.task.index))
+    return job.task.index, len(df)
+
+
+def prepare_checkpoint(ck: Path, meta: dict) -> None:
+    """Keep the checkpoint of a run with the same ``meta``, else start it afresh (saying why)."""
+    mpath = ck / "meta.json"
+    if mpath.exists():
+        try:
+            old = json.loads(mpath.read_text())
+        except (OSError, ValueError):
+            old = None
+        if old == meta:
+            return
+        why = ", ".join(f"{k} {old.get(k)!r} (now {v!r})" for k, v in meta.items()
+                        if old.get(k) != v) if isinstance(old, dict) else "unreadable"
+        log.warning("checkpoint in %s is from another run (%s): starting afresh", ck, why)
+        shutil.rmtree(ck)
+    ck.mkdir(parents=True, exist_ok=True)
+    atomic_write(mpath, json.dumps(meta, indent=2, sort_keys=True))
+
+
+def _kernel_task(_=None) -> tuple[str, str | None]:
+    return kernels.path(), kernels.fallback_notice()
+
+
+def kernel_path(pool: Pool) -> str:
+    """The screen's kernel path (:func:`handsearch.core.kernels.path`) where the screen runs:
+    here, or in a worker (its first task: the workers start meanwhile).  The numpy path is
+    said in one warning line."""
+    path, notice = pool.submit(_kernel_task, None).result()
+    if notice:
+        log.warning("%s", notice)
+    return path
+
+
+def screen_stage(space: Space, todo_all: list[ScreenTask], total: int, ck: Path, pool: Pool, progress: bool):
+    """Screen the tasks the checkpoint lacks (each written as it finishes), then read every
+    chunk back.  Returns the rows, the rows and candidates screened by this invocation (a
+    resumed run counts the checkpoint's apart) and the screen's wall time."""
+    from tqdm import tqdm
+
+    done = {t.index for t in todo_all if _chunk_file(ck, t.index).exists()}
+    todo = [t for t in todo_all if t.index not in done]
+    bar = tqdm(total=total, initial=sum(t.size for t in todo_all if t.index in done), unit="layout",
+               file=sys.stderr, disable=not progress, desc=f"screen {space.name}", dynamic_ncols=True)
+    t1 = time.perf_counter()
+    sizes = {t.index: t.size for t in todo_all}
+    screened_now = 0
+    results = pool.map(screen_chunk, [ScreenJob(t, ck) for t in todo])
+    # each chunk is read back as soon as it is written: with workers, while they screen others
+    frames = {i: pd.read_parquet(_chunk_file(ck, i)) for i in sorted(done)}
+    for index, rows in results:
+        frames[index] = pd.read_parquet(_chunk_file(ck, index))
+        screened_now += rows
+        bar.update(sizes[index])
+    bar.close()
+    t_screen = time.perf_counter() - t1
+    frames = [frames[t.index] for t in todo_all]
+    frames = [f for f in frames if len(f)]
+    df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(ranking.COLUMNS))
+    if space.sample is not None:
+        df = df.drop_duplicates("key", keep="first").reset_index(drop=True)
+    return df, screened_now, int(sum(sizes[t.index] for t in todo)), t_screen

@@ -1,0 +1,39 @@
+"""Feasibility and ranking: the space's constraints and ``rank_by`` order, ties broken by the layout key.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from handsearch.design.ranking._table import COLUMNS
+from handsearch.design.space import Constraints, RankKey
+
+__all__ = ["feasibility", "rank"]
+
+
+def feasibility(df: pd.DataFrame, c: Constraints) -> tuple[pd.Series, pd.Series]:
+    """Per row: feasible, and the violated constraints (``;``-joined, empty if none), from
+    the space's one table of bounds (:meth:`~handsearch.design.space.Constraints.bounds`)."""
+    viol = pd.Series([""] * len(df), index=df.index, dtype=object)
+    for b in c.bounds():
+        if b.kind == "number":
+            bad = b.sign * (df[b.column] - b.bound) > 0
+        elif b.kind == "count":
+            bad = df[b.column] != ""
+        else:
+            bad = df[b.column].astype(bool)
+        viol = viol.where(~bad, viol.where(viol == "", viol + ";") + b.name)
+    return viol == "", viol
+
+
+def rank(df: pd.DataFrame, rank_by: tuple[RankKey, ...], constraints: Constraints) -> pd.DataFrame:
+    """Rows sorted best first (feasible first, then ``rank_by``, then key), with ``rank``."""
+    feas, viol = feasibility(df, constraints)
+    out = df.assign(feasible=feas.values, violations=viol.values)
+    cols = ["feasible"] + [k.column for k in rank_by] + ["key"]
+    asc = [False] + [not k.descending for k in rank_by] + [True]
+    out = out.sort_values(cols, ascending=asc, kind="mergesort").reset_index(drop=True)
+    out.insert(0, "rank", np.arange(1, len(out) + 1))
+    extra = [c for c in out.columns if c not in COLUMNS]
+    return out[[c for c in COLUMNS if c in out.columns] + extra]
