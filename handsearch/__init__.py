@@ -33,7 +33,16 @@ if TYPE_CHECKING:  # pragma: no cover - types only
     from handsearch.design.space import Space
     from handsearch.model.spec import HandSpec
 
-__version__ = "0.1.0"
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("handsearch")
+    except PackageNotFoundError:  # a source tree that was never installed
+        return "0+unknown"
+
+
+__version__ = _version()  #: the installed package's version (pyproject.toml, one place)
 __all__ = [
     "__version__",
     "actuator_sets",
@@ -129,15 +138,14 @@ def load_space(path: str | Path) -> Space:
     return _load(path)
 
 
-def enumerate_space(
-    space: str | Path, out: str | Path | None = None, jobs: int = 1, top: int | None = None,
-    seed: int | None = None, limit: int | None = None, progress: bool = False,
-    judge_limit: int | None = None, time_limit: float | None = None,
-) -> RunSummary:
+def enumerate_space(space: str | Path, out: str | Path | None = None, **options) -> RunSummary:
     """What ``handsearch enumerate`` does: every layout screened, ranked, the top judged.
 
     Writes the run folder (default ``results/<space name>/``) and returns its summary; the
     ranked table is ``.table`` (a pandas DataFrame), the figures ``.to_dict()``.
+    ``options`` are those of :func:`handsearch.design.exhaustive.enumerate_space` (``jobs``,
+    ``top``, ``seed``, ``limit``, ``progress``, ``judge_limit``, ``time_limit`` …), with its
+    defaults: this is that function.
 
     >>> import tempfile
     >>> run = enumerate_space("search_spaces/quickstart.yaml", out=tempfile.mkdtemp(), top=3)
@@ -146,8 +154,7 @@ def enumerate_space(
     """
     from handsearch.design.exhaustive import enumerate_space as _enumerate
 
-    return _enumerate(space, out, jobs=jobs, top=top, seed=seed, limit=limit, progress=progress,
-                      judge_limit=judge_limit, time_limit=time_limit)
+    return _enumerate(space, out, **options)
 
 
 def search(

@@ -54,3 +54,43 @@ def test_example_runs(name, line, code, tmp_path, monkeypatch):
     # padded so that a traceback's line numbers are the Markdown file's; running the
     # repository's own examples is the point of this test
     exec(compile("\n" * line + code, name, "exec"), {"__name__": "__docs__"})  # noqa: S102
+
+
+#: every Markdown page of the repository that names modules and files
+NAMING = [*PAGES, ROOT / "results" / "README.md", *sorted((ROOT / "search_spaces").rglob("README.md"))]
+DOTTED = re.compile(r"\bhandsearch(?:\.[A-Za-z_][A-Za-z0-9_]*)+")
+FILE = re.compile(r"\b(?:handsearch|tests)/[A-Za-z0-9_/]+\.py\b")
+
+
+def _resolves(name: str) -> bool:
+    """``handsearch.a.b.c``: a module, or attributes of the longest importable prefix."""
+    parts = name.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        for attr in parts[i:]:
+            if not hasattr(obj, attr):
+                return False
+            obj = getattr(obj, attr)
+        return True
+    return False
+
+
+@pytest.mark.parametrize("page", NAMING, ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_named_modules_and_files_exist(page):
+    text = page.read_text(encoding="utf-8")
+    missing = sorted({m for m in DOTTED.findall(text) if not _resolves(m)}
+                     | {f for f in FILE.findall(text) if not (ROOT / f).exists()})
+    assert not missing, f"{page.relative_to(ROOT)} names what does not exist: {', '.join(missing)}"
+
+
+ROLE = re.compile(r":(?:func|mod|class|meth|data|attr|exc):`~?(handsearch(?:\.[A-Za-z_][A-Za-z0-9_]*)+)`")
+
+
+def test_docstring_cross_references_resolve():
+    missing = sorted({f"{p.relative_to(ROOT).as_posix()}: {m}"
+                      for p in (ROOT / "handsearch").rglob("*.py")
+                      for m in ROLE.findall(p.read_text(encoding="utf-8")) if not _resolves(m)})
+    assert not missing, "cross-references to what does not exist:\n" + "\n".join(missing)

@@ -35,6 +35,7 @@ from fractions import Fraction
 from handsearch.algebra import subgroups as sg
 from handsearch.core import geom
 from handsearch.errors import ExpressionError, one_line
+from handsearch.model.reader import MAX_MAGNITUDE, MIN_MAGNITUDE
 from handsearch.model.spec import HandSpec, JointType
 
 __all__ = ["parse", "parse_factor_list"]
@@ -244,21 +245,23 @@ class _Parser:
         raise AssertionError(name)
 
 
-#: numbers in an expression obey the hand files' bounds (see :mod:`handsearch.load`)
-_MAX_MAGNITUDE = 1e9
-_MIN_MAGNITUDE = 1e-20
+#: numbers in an expression obey the hand files' bounds (:data:`handsearch.model.reader.MAX_MAGNITUDE`)
+_MAX_MAGNITUDE = MAX_MAGNITUDE
+_MIN_MAGNITUDE = MIN_MAGNITUDE
 
 
 def _number(text: str):
     exp = text.lower().partition("e")[2]
     if exp and abs(int(exp.split("/")[0] or 0)) > 40:  # do not build 10**999999
-        raise ExpressionError(f"number '{text}' must be 0 or between {_MIN_MAGNITUDE:g} and {_MAX_MAGNITUDE:g} in magnitude")
+        raise ExpressionError(
+            f"number '{text}' must be 0 or between {_MIN_MAGNITUDE:g} and {_MAX_MAGNITUDE:g} in magnitude")
     try:
         q = Fraction(text)
     except (ValueError, ZeroDivisionError):
         raise ExpressionError(f"not a number: '{text}'") from None
     if q != 0 and not _MIN_MAGNITUDE <= abs(q) <= _MAX_MAGNITUDE:
-        raise ExpressionError(f"number '{text}' must be 0 or between {_MIN_MAGNITUDE:g} and {_MAX_MAGNITUDE:g} in magnitude")
+        raise ExpressionError(
+            f"number '{text}' must be 0 or between {_MIN_MAGNITUDE:g} and {_MAX_MAGNITUDE:g} in magnitude")
     return q
 
 

@@ -146,7 +146,8 @@ class Subgroup:
             return False
         if k is Kind.S and not geom.same_point(self.point, other.point, _ref(self.point)):
             return False
-        return not (k in _HAS_LINE and not geom.on_line(other.point, self.point, self.direction, _ref(self.point, other.point)))
+        return not (k in _HAS_LINE
+                    and not geom.on_line(other.point, self.point, self.direction, _ref(self.point, other.point)))
 
     def __hash__(self) -> int:
         return hash(self.kind)

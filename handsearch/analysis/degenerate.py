@@ -98,7 +98,8 @@ def _contact_notes(hand: HandSpec, L: float) -> list[str]:
     for (na, pa), (nb, pb) in itertools.combinations(named, 2):
         if np.linalg.norm(pa - pb) <= GEOM_TOL * L:
             notes.append(f"contacts {na} and {nb} coincide (one point of the object is held twice)")
-    distinct = [(n, p) for i, (n, p) in enumerate(named) if all(np.linalg.norm(p - q) > GEOM_TOL * L for _, q in named[:i])]
+    distinct = [(n, p) for i, (n, p) in enumerate(named)
+                if all(np.linalg.norm(p - q) > GEOM_TOL * L for _, q in named[:i])]
     if len(distinct) >= 3:
         for (na, pa), (nb, pb), (nc, pc) in itertools.combinations(distinct, 3):
             if _on_line(pc, pa, pb - pa, L):

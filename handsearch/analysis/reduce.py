@@ -135,13 +135,15 @@ def _reduce(ctx: _Ctx, prefix: str) -> tuple[_Set, list[Step], str]:
         s2 = _with_s2(f, ctx.locked)
         if s2 is not None:  # the paper writes a universal joint as {S2(A1)} first
             chain = [(s2, "product of the pairs' subgroups, palm to object"),
-                     (chain[0][0], "{S2(N)} = {R(N, a)}·{R(N, b)}: a universal joint is two rotations about axes meeting at N")] + chain[1:]
+                     (chain[0][0], ("{S2(N)} = {R(N, a)}·{R(N, b)}: "
+                                    "a universal joint is two rotations about axes meeting at N"))] + chain[1:]
         dim = _rank_at_identity(fs, ctx.scale)
         left, right = _left_right(fs)
         text = _text(fs)
         verdict = _verdict(ctx, [f.name], fs)
         label = f"{prefix}S{i}"
-        steps.append(Step(label, "serial", tuple(p for p, _ in _edge_labels(f)), (f.name,), tuple(chain), dim, verdict, locked))
+        steps.append(Step(label, "serial", tuple(p for p, _ in _edge_labels(f)), (f.name,), tuple(chain), dim,
+                          verdict, locked))
         sets.append((f.name, _Set(tuple(fs), left, right, dim, text)))
     ordered = _order_fingers(sets)
     label_of = {name: f"{prefix}S{i}" for i, (name, _) in enumerate(sets, 1)}
@@ -153,7 +155,8 @@ def _reduce(ctx: _Ctx, prefix: str) -> tuple[_Set, list[Step], str]:
         fingers = cur_names + [name]
         res, chain, verdict = _intersect_sets(ctx, cur, s, fingers)
         label = f"{prefix}P{k}"
-        steps.append(Step(label, "parallel", (cur_label, label_of[name]), tuple(fingers), tuple(chain), res.dim, verdict, locked))
+        steps.append(Step(label, "parallel", (cur_label, label_of[name]), tuple(fingers), tuple(chain), res.dim,
+                          verdict, locked))
         cur, cur_names, cur_label = res, fingers, label
     return cur, steps, verdict
 

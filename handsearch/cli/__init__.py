@@ -1,6 +1,6 @@
 """Command line: ``handsearch analyze | actuators | check | enumerate | search | report | bench``.
 
-Layer 7, the command line: ``handsearch COMMAND``; ``main(argv) -> int``.  May import
+Layer 8, the command line: ``handsearch COMMAND``; ``main(argv) -> int``.  May import
 every layer; nothing imports it.
 
 ``main(argv) -> int`` so tests call it in-process.  Bad input (a broken file, an

@@ -1,125 +1,19 @@
 """``handsearch bench-front``: the search's Pareto front against a random sample's, same wall time.
 
-For each seed: ``enumerate`` screens ``--samples`` seeded random layouts of the discrete
-space (``three_finger``: lengths in three steps) and judges its top, taking ``W`` seconds;
-then ``search`` runs on the continuous space (``three_finger_continuous``: the same
-chains, axes, contacts and motors, plus continuous lengths, tilts, contact height and palm
-radius) for the same ``W`` seconds.  Both fronts are taken on the continuous space's
-``objectives`` over feasible rows, and the bench prints, per seed:
-
-* the hypervolume of each front (objectives in minimisation form, reference point: no
-  primitive met, one motor over the budget, zero dexterity), and their ratio;
-* the share of the sample's front that the search's front dominates (or equals);
-* the same two figures over **judged rows only** (stages ``verified``/``full``): a row of
-  the screen is a first-order estimate, and the honest front is the judged one.
-
+Parses the options, runs :func:`handsearch.bench.front.bench_front` (its module docstring
+says how the fronts are taken and compared) and prints the per-seed table and the medians.
 ``python -m handsearch.cli.bench_front`` works without the CLI.
-
-Examples
---------
->>> v = np.array([[-2.0, 5.0, -0.1], [-1.0, 4.0, -0.2]])
->>> round(hypervolume(v, np.array([0.0, 7.0, 0.0])), 3)   # boxes 0.4 + 0.6, overlap 0.2
-0.8
->>> dominated_share(np.array([[-2.0, 5.0, -0.1]]), np.array([[-1.0, 5.0, -0.1], [-3.0, 5.0, 0.0]]))
-0.5
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
-import time
 
-import numpy as np
-import pandas as pd
-
+from handsearch.bench.front import bench_front
 from handsearch.errors import HandsearchError
 
-__all__ = ["add_parser", "bench_front", "dominated_share", "hypervolume", "main", "run"]
-
-
-
-def hypervolume(v: np.ndarray, ref: np.ndarray) -> float:
-    """Hypervolume dominated by the rows of ``v`` (minimisation) up to ``ref``."""
-    v = np.asarray(v, float)
-    v = v[(v < ref).all(1)] if len(v) else v
-    if not len(v):
-        return 0.0
-    from optuna._hypervolume import compute_hypervolume
-
-    return float(compute_hypervolume(v, ref))
-
-
-def dominated_share(front: np.ndarray, other: np.ndarray) -> float:
-    """Share of the rows of ``other`` that some row of ``front`` dominates or equals (minimisation)."""
-    if not len(other):
-        return 1.0
-    if not len(front):
-        return 0.0
-    hit = [(front <= o).all(1).any() for o in np.asarray(other, float)]
-    return float(np.mean(hit))
-
-
-def _points(table: pd.DataFrame, objectives, judged_only: bool) -> np.ndarray:
-    """Objective values of the feasible (judged) rows, in minimisation form."""
-    from handsearch.design.ranking import JUDGED
-
-    df = table[table["feasible"].astype(str).str.lower().isin(["true", "1"])]
-    if judged_only:
-        df = df[df["stage"].isin(JUDGED)]
-    sign = np.array([-1.0 if k.descending else 1.0 for k in objectives])
-    return df[[k.column for k in objectives]].to_numpy(float).reshape(len(df), len(sign)) * sign
-
-
-def _front(v: np.ndarray) -> np.ndarray:
-    if not len(v):
-        return v
-    keep = [not ((v <= p).all(1) & (v < p).any(1)).any() for p in v]
-    return np.unique(v[np.array(keep)], axis=0)
-
-
-def bench_front(continuous: str = "search_spaces/three_finger_continuous.yaml",
-                discrete: str = "search_spaces/three_finger.yaml", samples: int = 2000, seeds: int = 1,
-                first_seed: int = 0, jobs: int = 1) -> pd.DataFrame:
-    """One row per seed (see the module docstring)."""
-    from handsearch.design.exhaustive import enumerate_space
-    from handsearch.design.search import search
-    from handsearch.design.space import load_space
-
-    sp = load_space(continuous, search=True)
-    if not sp.objectives:
-        raise HandsearchError(f"{continuous}: objectives: the front needs the space's objectives (none given)")
-    for k in sp.objectives:
-        if k.column not in ("primitives_met", "n_actuators", "dexterity", "controllable_dof", "uncontrollable_dof",
-                            "object_dof", "n_joints", "idle_dof"):
-            raise HandsearchError(f"{continuous}: objectives: {k.column!r} has no reference point here")
-    budget = sp.constraints.max_actuators or 12
-    worst = {"primitives_met": 0.0, "dexterity": 0.0, "controllable_dof": 0.0, "object_dof": 0.0,
-             "n_actuators": budget + 1.0, "n_joints": 4.0 * max(sp.finger_counts) + 1, "uncontrollable_dof": 7.0,
-             "idle_dof": 13.0}
-    ref = np.array([(-1.0 if k.descending else 1.0) * worst[k.column] for k in sp.objectives])
-    rows = []
-    for seed in range(first_seed, first_seed + seeds):
-        with tempfile.TemporaryDirectory() as d:
-            t = time.perf_counter()
-            enum = enumerate_space(discrete, out=f"{d}/sample", jobs=jobs, seed=seed, limit=samples, progress=False,
-                                   report=False)
-            wall = time.perf_counter() - t
-            t = time.perf_counter()
-            res = search(continuous, timeout=wall, seed=seed, out=f"{d}/search", jobs=jobs, report=False)
-            wall_search = time.perf_counter() - t
-        row = {"seed": seed, "wall_s": round(wall, 1), "search_wall_s": round(wall_search, 1),
-               "sampled": enum.counts.get("screened"), "searched": res.counts.get("distinct")}
-        for tag, judged in (("", False), ("judged_", True)):
-            a = _front(_points(res.table, sp.objectives, judged))
-            b = _front(_points(enum.table, sp.objectives, judged))
-            ha, hb = hypervolume(a, ref), hypervolume(b, ref)
-            row.update({f"{tag}hv_search": round(ha, 4), f"{tag}hv_sample": round(hb, 4),
-                        f"{tag}hv_ratio": round(ha / hb, 3) if hb > 0 else float("inf"),
-                        f"{tag}sample_front_dominated": round(dominated_share(a, b), 3)})
-        rows.append(row)
-    return pd.DataFrame(rows)
+__all__ = ["add_parser", "main", "run"]
 
 
 def _arguments(p: argparse.ArgumentParser) -> None:
@@ -141,6 +35,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    import pandas as pd
+
     if args.samples < 1 or args.seeds < 1 or args.jobs < 1:
         raise HandsearchError("--samples, --seeds and --jobs must be >= 1")
     df = bench_front(args.continuous, args.discrete, args.samples, args.seeds, args.first_seed, args.jobs)

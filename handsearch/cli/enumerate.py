@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from handsearch.design import exhaustive
+from handsearch.design import defaults
 from handsearch.errors import HandsearchError
 
 __all__ = ["add_parser", "main", "run"]
@@ -28,18 +28,20 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("space", help="design-space file (.yaml or .toml)")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     p.add_argument("--out", default=None, help="output folder (default results/<space name>)")
-    p.add_argument("--top", type=int, default=None, help="layouts to analyse in full and export (default: the space's top, 20)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the generic-configuration steps (default: the space's)")
+    p.add_argument("--top", type=int, default=None,
+                   help="layouts to analyse in full and export (default: the space's top, 20)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed of the generic-configuration steps (default: the space's)")
     p.add_argument("--limit", type=int, default=None, help="screen only the first N candidate layouts (or N samples)")
     p.add_argument("--judge-limit", type=int, default=None, metavar="N",
                    help="judge at most N layouts while refining the top (default: until the top is verified)")
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
                    help="stop refining and analysing the top after S seconds (default: no limit)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    p.add_argument("--layout-timeout", type=float, default=exhaustive.LAYOUT_TIMEOUT, metavar="S",
+    p.add_argument("--layout-timeout", type=float, default=defaults.LAYOUT_TIMEOUT, metavar="S",
                    help="time limit of one layout's judge or full analysis, seconds (0: none; default 600); "
                    "a layout past it, or whose analysis fails, is recorded as failed and the run goes on")
-    p.add_argument("--chunk-size", type=int, default=exhaustive.CHUNK, help=argparse.SUPPRESS)
+    p.add_argument("--chunk-size", type=int, default=defaults.CHUNK, help=argparse.SUPPRESS)
 
 
 def run(args) -> int:
@@ -52,6 +54,8 @@ def run(args) -> int:
         raise HandsearchError(f"--judge-limit must be >= 0, got {args.judge_limit}")
     if args.time_limit is not None and not args.time_limit >= 0:
         raise HandsearchError(f"--time-limit must be >= 0 seconds, got {args.time_limit}")
+    from handsearch.design import exhaustive
+
     res = exhaustive.enumerate_space(args.space, args.out, args.jobs, args.top, args.seed, args.limit,
                                    progress=not args.no_progress, chunk_size=args.chunk_size,
                                    layout_timeout=args.layout_timeout or None,
@@ -68,7 +72,8 @@ def run(args) -> int:
           + (f", {c['failed']} layout(s) failed (see manifest.json)" if c.get("failed") else ""))
     if res.warning:
         print(f"WARNING: {res.warning}")
-    cols = ["rank", "key", "verified", "object_dof", "controllable_dof", "uncontrollable_dof", "n_actuators", "primitives_met", "motion"]
+    cols = ["rank", "key", "verified", "object_dof", "controllable_dof", "uncontrollable_dof", "n_actuators",
+            "primitives_met", "motion"]
     if len(res.table):
         print(res.table[cols].head(5).to_string(index=False))
     print(f"wrote {res.out}/ranked.csv, ranked.parquet, ranked.md, report.html, manifest.json, hands/")

@@ -29,7 +29,8 @@ def _fmt_verdict(v: str) -> str:
 def _analyze_text(res, show_derivation: bool, fmt: str) -> str:
     d = res.to_dict()
     lines = [f"{d['name']}"]
-    lines.append(f"  object DOF          {d['object_dof']}   (generic; CGK mobility {d['cgk_mobility']}, idle DOF {d['idle_dof']})")
+    lines.append(f"  object DOF          {d['object_dof']}   "
+                 f"(generic; CGK mobility {d['cgk_mobility']}, idle DOF {d['idle_dof']})")
     lines.append(f"  motion              {d['motion']}")
     if d["motion_description"] and d["motion_description"] != d["motion"]:
         lines.append(f"                      {d['motion_description']}")

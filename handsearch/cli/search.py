@@ -44,13 +44,17 @@ def _search_arguments(p: argparse.ArgumentParser) -> None:
                    help="completed trials the study should hold (default 200 unless --timeout is given)")
     p.add_argument("--timeout", default=None, help="stop after this long: 8h, 30m, 90s, 1h30m")
     p.add_argument("--jobs", type=int, default=1, help="worker processes on this machine (default 1)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the sampler, screen and judge (default: the space's)")
-    p.add_argument("--sampler", default="tpe", help=f"one of {', '.join(SAMPLERS)} (default tpe: grouped multivariate TPE)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed of the sampler, screen and judge (default: the space's)")
+    p.add_argument("--sampler", default="tpe",
+                   help=f"one of {', '.join(SAMPLERS)} (default tpe: grouped multivariate TPE)")
     p.add_argument("--storage", default=None,
-                   help="shared study storage: postgresql+psycopg2://USER@HOST/DB, or a journal file (default OUT/study.log)")
+                   help="shared study storage: postgresql+psycopg2://USER@HOST/DB, "
+                        "or a journal file (default OUT/study.log)")
     p.add_argument("--study", default=None, help="study name (default: the space's name)")
     p.add_argument("--out", default=None, help="output folder (default results/<space name>)")
-    p.add_argument("--top", type=int, default=None, help="layouts judged into the top and analysed in full (default: the space's)")
+    p.add_argument("--top", type=int, default=None,
+                   help="layouts judged into the top and analysed in full (default: the space's)")
     p.add_argument("--local", dest="local", action="store_true", default=None,
                    help="give half of each batch to neighbours of the best judged layouts (default with tpe)")
     p.add_argument("--no-local", dest="local", action="store_false", help="the sampler alone")
@@ -92,7 +96,8 @@ def run_report(args) -> int:
     from handsearch.design.search.outputs import rebuild
 
     table, counts, out = rebuild(args.run, storage=args.storage, study=args.study, jobs=args.jobs, top=args.top)
-    print(f"{out}: {counts.get('trials', 0)} trials, {counts.get('distinct', 0)} distinct layouts; rebuilt from the study")
+    print(f"{out}: {counts.get('trials', 0)} trials, {counts.get('distinct', 0)} distinct layouts; "
+          "rebuilt from the study")
     _print_table(table)
     return 0
 

@@ -31,7 +31,8 @@ ROBOT_SUFFIXES = (".urdf", ".xml")  #: files read through Pinocchio (``.xml``: M
 def add_source_options(p: argparse.ArgumentParser, required: bool = False) -> None:
     """The options that pick a hand out of a URDF/MJCF file."""
     g = p.add_argument_group("URDF / MJCF input (when the hand is a .urdf or .xml file)")
-    g.add_argument("--palm", required=required, metavar="LINK", help="link taken as the palm (its frame is the palm frame)")
+    g.add_argument("--palm", required=required, metavar="LINK",
+                   help="link taken as the palm (its frame is the palm frame)")
     g.add_argument("--tip", action="append", default=[], metavar="FRAME", required=required,
                    help="fingertip frame, one per finger (repeat)")
     g.add_argument("--q", action="append", default=[], metavar="NAME=VALUE",

@@ -88,7 +88,8 @@ def newton_step_numpy(J: np.ndarray, r: np.ndarray, rcond: float = STEP_RCOND) -
 
     With ``A = [blockdiag(Jᵢᵀ) | −I …]`` and ``G = A Aᵀ``, a Cholesky factorization of ``G``
     with diagonal pivoting (the remaining equation with the largest diagonal entry, ties to
-    the lowest number; a NaN entry first, which stops it) stops where the largest remaining pivot is at most ``rcond`` times
+    the lowest number; a NaN entry first, which stops it) stops where the largest remaining
+    pivot is at most ``rcond`` times
     ``G``'s largest diagonal entry; on the ``k`` pivot equations ``p`` (a maximal
     independent set: the others depend on them, as every overconstrained hand has)
     ``dx = −A_pᵀ y`` with ``A_p A_pᵀ y = r_p``: the minimal-norm step that zeroes them.

@@ -172,7 +172,8 @@ def compiled():
                     if _probe(k):
                         _KERNELS, _STATUS = k, "compiled"
                     else:
-                        _STATUS = "numpy: the compiled kernels disagree with the numpy path on this machine (a bug: please report it)"
+                        _STATUS = ("numpy: the compiled kernels disagree with the numpy path on this machine "
+                                   "(a bug: please report it)")
                 except (NumbaError, RuntimeError, OSError) as e:  # cannot compile here
                     _STATUS = f"numpy: the kernels do not compile here ({type(e).__name__}: {e})"
         if _KERNELS is None:

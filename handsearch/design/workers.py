@@ -25,13 +25,13 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Self
 
+from handsearch.design.defaults import LAYOUT_TIMEOUT
 from handsearch.design.layouts import Catalog, catalog
 from handsearch.design.space import Space
 from handsearch.errors import LayoutTimeout
 
 __all__ = ["LAYOUT_TIMEOUT", "Pool", "WorkerState", "limited", "state", "worker_catalog"]
 
-LAYOUT_TIMEOUT = 600.0  #: default time limit (s) of one layout's judge or full analysis
 
 
 @dataclass(frozen=True, slots=True)

@@ -368,8 +368,8 @@ def coupling_rows(ph: PinocchioHand, rows) -> np.ndarray:
     """Velocity rows ``(k, nv)`` of linear functionals of joint coordinates (scaled units).
 
     ``rows`` are mappings coordinate → coefficient in palm units, as
-    :meth:`~handsearch.spec.HandSpec.constraint_rows` and
-    :meth:`~handsearch.spec.HandSpec.lock_rows` give them; a slide's velocity is in
+    :meth:`~handsearch.model.spec.HandSpec.constraint_rows` and
+    :meth:`~handsearch.model.spec.HandSpec.lock_rows` give them; a slide's velocity is in
     lengths / ``L`` here, so its coefficient is multiplied by ``L``.
     """
     slides = {c for j in ph.hand.joints for c, m in zip(j.coordinates, j.kind.motions)

@@ -246,11 +246,13 @@ def _couplings(raw: Any, source: str, fingers: tuple[Finger, ...]) -> tuple[Coup
             names.append(j)
         rr = d.get("ratios", [1] * len(names))
         if not isinstance(rr, list) or len(rr) != len(names):
-            raise SpecError(source, f"{key}.ratios", f"must be a list of {len(names)} numbers (one per joint), got {show(rr)}")
+            raise SpecError(source, f"{key}.ratios",
+                            f"must be a list of {len(names)} numbers (one per joint), got {show(rr)}")
         ratios = tuple(parse_number(r, source, f"{key}.ratios[{k}]") for k, r in enumerate(rr))
         for k, r in enumerate(ratios):
             if r == 0:
-                raise SpecError(source, f"{key}.ratios[{k}]", "must be non-zero (drop the joint from the coupling instead)")
+                raise SpecError(source, f"{key}.ratios[{k}]",
+                                "must be non-zero (drop the joint from the coupling instead)")
         try:
             ct = CouplingType(str(d.get("type", "linkage")).strip())
         except ValueError:
@@ -319,7 +321,8 @@ def _actuated(
             raise SpecError(source, k, f"unknown joint '{a}'{suggest(a, known)} (known: {', '.join(known) or 'none'})")
         for c in new:
             if c in coupled:
-                raise SpecError(source, k, f"joint '{c}' is driven by coupling '{coupled[c]}': list '{coupled[c]}' instead")
+                raise SpecError(source, k,
+                                f"joint '{c}' is driven by coupling '{coupled[c]}': list '{coupled[c]}' instead")
             if c in actuated:
                 raise SpecError(source, k, f"joint coordinate '{c}' is listed twice, got {show(ar)}")
             actuated.append(c)
@@ -433,7 +436,8 @@ def hand_to_dict(hand: HandSpec) -> dict[str, Any]:
     }
     if hand.couplings:
         out["couplings"] = [
-            {"name": k.name, "joints": list(k.joints), "ratios": [_exact_out(r) for r in k.ratios], "type": k.type.value}
+            {"name": k.name, "joints": list(k.joints), "ratios": [_exact_out(r) for r in k.ratios],
+             "type": k.type.value}
             for k in hand.couplings
         ]
     return out

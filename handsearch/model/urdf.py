@@ -282,7 +282,8 @@ def _mjcf_couplings(root, src: str) -> dict[str, tuple[str, float, float]]:
             except ValueError:
                 raise _err(src, key, "polycoef must be numbers") from None
             if any(c[2:5]):
-                raise _err(src, key, f"is a nonlinear coupling (polycoef {' '.join(map(str, c[:5]))}); only linear ones are imported")
+                raise _err(src, key, f"is a nonlinear coupling (polycoef {' '.join(map(str, c[:5]))}); "
+                                     "only linear ones are imported")
             out[f] = (lead, c[1], c[0])
     return out
 
@@ -405,7 +406,8 @@ def import_text(
 
     fingers, contact_pts, tip_z = [], [], []
     for fi, (t, chain) in enumerate(zip(tips, chains)):
-        joints = tuple(_joint(model, data, oMp, jid, joint_names[jid], values.get(jid, 0.0), limits(jid), src) for jid in chain)
+        joints = tuple(_joint(model, data, oMp, jid, joint_names[jid], values.get(jid, 0.0), limits(jid), src)
+                       for jid in chain)
         oMt = data.oMf[_frame_id(model, src, "--tip", t)]
         c = oMp.actInv(oMt).act(np.asarray(offsets[fi], float))
         contact_pts.append(c)

@@ -9,7 +9,7 @@ Examples
 Derivation for 2F-2RR: graph of kinematic constraints with 6 nodes and 6 edges
 >>> latex_expr("{G(y)}·{R(C1, c1c2)}")
 '\\\\{\\\\mathbf{G}(\\\\boldsymbol{y})\\\\} \\\\cdot \\\\{\\\\mathbf{R}(C_{1}, \\\\widehat{\\\\boldsymbol{c_{1}c_{2}}})\\\\}'
-"""
+"""  # noqa: E501
 
 from __future__ import annotations
 
@@ -68,7 +68,8 @@ def latex_expr(expr: str) -> str:
         return r"\{" + body + r"\}"
 
     out = re.sub(r"\{([A-Z][A-Z0-9]*)(?:\(((?:[^(){}]|\([^()]*\))*)\))?\}", factor, expr)
-    return out.replace("·", r" \cdot ").replace("∩", r" \cap ").replace("⊆", r" \subseteq ").replace("⊂", r" \subset ").replace("⊊", r" \subsetneq ").replace("…", r"\dots")
+    return (out.replace("·", r" \cdot ").replace("∩", r" \cap ").replace("⊆", r" \subseteq ")
+            .replace("⊂", r" \subset ").replace("⊊", r" \subsetneq ").replace("…", r"\dots"))
 
 
 def _text(res) -> str:
@@ -94,7 +95,8 @@ def _text(res) -> str:
     lines.append("")
     lines.append(f"Result: object motion {res.motion}  ({_VERDICT.get(res.motion_verdict, res.motion_verdict)})")
     lines.append(
-        f"        uncontrollable motion {res.uncontrollable_motion}  ({_VERDICT.get(res.uncontrollable_verdict, res.uncontrollable_verdict)})"
+        f"        uncontrollable motion {res.uncontrollable_motion}  "
+        f"({_VERDICT.get(res.uncontrollable_verdict, res.uncontrollable_verdict)})"
     )
     return "\n".join(lines)
 
@@ -122,7 +124,8 @@ def _md(res) -> str:
         lines.append(f"Dimension {s.dim}; verdict: **{_VERDICT.get(s.verdict, s.verdict)}**.")
         lines.append("")
     lines.append(f"**Result.** Object motion `{res.motion}` ({_VERDICT.get(res.motion_verdict, res.motion_verdict)}); "
-                 f"uncontrollable motion `{res.uncontrollable_motion}` ({_VERDICT.get(res.uncontrollable_verdict, res.uncontrollable_verdict)}).")
+                 f"uncontrollable motion `{res.uncontrollable_motion}` "
+                 f"({_VERDICT.get(res.uncontrollable_verdict, res.uncontrollable_verdict)}).")
     return "\n".join(lines)
 
 

@@ -25,7 +25,8 @@ def draw_hand(hand: HandSpec, path: Path, title: str = "") -> None:
     L = hand.length_scale()
     pts_all = []
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    marker = {JointType.R: "o", JointType.P: "s", JointType.H: "D", JointType.C: "^", JointType.U: "P", JointType.S: "*"}
+    marker = {JointType.R: "o", JointType.P: "s", JointType.H: "D", JointType.C: "^", JointType.U: "P",
+              JointType.S: "*"}
     for i, f in enumerate(hand.fingers):
         col = colors[i % len(colors)]
         chain = [as_float(j.point) for j in f.joints if j.point is not None] + [as_float(f.contact.point)]

@@ -108,7 +108,8 @@ def _variant(old: str, new: str) -> str:
     return STRAIGHT_2F.replace(old, new)
 
 
-THIRD = "  - name: f3\n    joints: [{name: A3, type: R, axis: x, point: [0, 30, 0]}]\n    contact: {name: C3, point: [0, 0, 60]}\n"
+THIRD = ("  - name: f3\n    joints: [{name: A3, type: R, axis: x, point: [0, 30, 0]}]\n"
+         "    contact: {name: C3, point: [0, 0, 60]}\n")
 DEGENERATE = {
     "coincident contacts": (
         _variant("point: [-30, 0, 60]", "point: [0, 0, 60]").replace("point: [30, 0, 60]", "point: [0, 0, 60]"),
@@ -116,7 +117,8 @@ DEGENERATE = {
     ),
     "collinear contacts": (STRAIGHT_2F + THIRD, "contacts C1, C2 and C3 are collinear"),
     "coincident axes": (
-        _variant("{name: B1, type: R, axis: y, point: [-30, 0, 40]}", "{name: B1, type: R, axis: y, point: [-30, 5, 0]}"),
+        _variant("{name: B1, type: R, axis: y, point: [-30, 0, 40]}",
+                 "{name: B1, type: R, axis: y, point: [-30, 5, 0]}"),
         "joints A1 and B1 are dependent at the reference pose (they share one axis line)",
     ),
     "parallel translations": (

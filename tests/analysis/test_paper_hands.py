@@ -162,7 +162,8 @@ def test_generic_figures_do_not_depend_on_seed(name):
 
 def test_singular_reference_is_detected():
     """Straight fingers (A, B, C collinear) lose a DOF at the reference only."""
-    text = (HANDS / "2F-2RR.yaml").read_text().replace("[-15, 0, 60]", "[-30, 0, 60]").replace("[15, 0, 60]", "[30, 0, 60]")
+    text = ((HANDS / "2F-2RR.yaml").read_text()
+            .replace("[-15, 0, 60]", "[-30, 0, 60]").replace("[15, 0, 60]", "[30, 0, 60]"))
     from handsearch.model.handfile import loads
 
     h = loads(text, "straight.yaml")
@@ -189,7 +190,8 @@ def test_locking_every_subset_is_consistent_with_full_lock():
 
 
 def test_singular_reference_composition_is_derived_at_a_generic_configuration():
-    text = (HANDS / "2F-2RR.yaml").read_text().replace("[-15, 0, 60]", "[-30, 0, 60]").replace("[15, 0, 60]", "[30, 0, 60]")
+    text = ((HANDS / "2F-2RR.yaml").read_text()
+            .replace("[-15, 0, 60]", "[-30, 0, 60]").replace("[15, 0, 60]", "[30, 0, 60]"))
     from handsearch.model.handfile import loads
 
     r = analyze(loads(text, "straight.yaml"))

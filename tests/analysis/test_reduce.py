@@ -156,6 +156,7 @@ def test_analyze_any_hand_never_fails_nor_prints_a_rejected_step(hand):
     numeric check rejects ('no'); the motion it prints parses back (exactly when exact)."""
     res = analyze(hand)
     assert res.motion_verdict != "no"
-    assert all(s.verdict != "no" for s in res.derivation), [(s.label, s.result) for s in res.derivation if s.verdict == "no"]
+    assert all(s.verdict != "no" for s in res.derivation), [(s.label, s.result) for s in res.derivation
+                                                             if s.verdict == "no"]
     if res.motion_verdict in ("finite", "first-order"):
         parse(res.motion, hand)

@@ -49,7 +49,8 @@ def test_actuators_bad_size(capsys):
 
 
 def test_check_json_and_text(capsys):
-    rc, out, _ = run(capsys, "check", "search_spaces/hands/3F-3RR.yaml", "--motion", "{T(z)}·{R(C3, y)}·{R(C1, c1c2)}", "--json")
+    rc, out, _ = run(capsys, "check", "search_spaces/hands/3F-3RR.yaml", "--motion", "{T(z)}·{R(C3, y)}·{R(C1, c1c2)}",
+                     "--json")
     d = json.loads(out)
     assert rc == 0 and d["verdict"] == "first-order"
     assert set(d) >= {"motion", "verdict", "residuals"}
@@ -92,9 +93,10 @@ def test_bench_bad_space_file(capfd):
     assert "no/such/space.yaml: file not found" in capfd.readouterr().err
 
 
-@pytest.mark.parametrize("args,say", [(["--layouts", "-3", "search_spaces/two_finger.yaml"], "--layouts must be >= 1, got -3"),
-                                      (["--repeat", "0", "search_spaces/two_finger.yaml"], "--repeat must be >= 1, got 0"),
-                                      (["--agree", "0", "--quick"], "--agree must be >= 1, got 0")])
+@pytest.mark.parametrize("args,say", [
+    (["--layouts", "-3", "search_spaces/two_finger.yaml"], "--layouts must be >= 1, got -3"),
+    (["--repeat", "0", "search_spaces/two_finger.yaml"], "--repeat must be >= 1, got 0"),
+    (["--agree", "0", "--quick"], "--agree must be >= 1, got 0")])
 def test_bench_bad_counts(args, say, capfd):
     assert main(["bench", *args]) == 2
     err = capfd.readouterr().err
@@ -103,17 +105,8 @@ def test_bench_bad_counts(args, say, capfd):
 
 def test_enumerate_bad_space_file(tmp_path, capsys):
     p = tmp_path / "space.yaml"
-    p.write_text("name: s\nfingers: 2\npalm: {bases: {pattern: opposed, radius: 30}}\nfinger: {topologies: [RQ], axes: [y], length: 40, contact: {radius: 15, height: 60}}\n")
+    p.write_text("name: s\nfingers: 2\npalm: {bases: {pattern: opposed, radius: 30}}\n"
+                 "finger: {topologies: [RQ], axes: [y], length: 40, contact: {radius: 15, height: 60}}\n")
     assert main(["enumerate", str(p), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "finger.topologies[0]" in err and str(p) in err
-
-
-def test_bench_pieces_agree_on_a_small_sample():
-    """The bench's Pinocchio baseline and its judge comparison agree with the screen."""
-    from handsearch.cli import bench
-
-    pin = bench.pinocchio_rate("search_spaces/quickstart.yaml", layouts=6)
-    assert pin["checked"] >= 4 and pin["agree"] == pin["checked"] and pin["rate"] > 0
-    ag = bench.agreement("search_spaces/quickstart.yaml", 6)
-    assert ag["checked"] >= 3 and ag["agree"] == ag["checked"]

@@ -286,7 +286,7 @@ def _child(code: str, **env) -> str:
 _STATUS_CODE = """
 import json
 from handsearch.core import kernels
-from handsearch.cli.bench import blas
+from handsearch.bench.speed import blas
 print(json.dumps({"status": kernels.status(), "blas": blas()}))
 """
 

@@ -68,4 +68,5 @@ def test_exp6_is_the_plain_formula_bit_for_bit():
     for x in X:
         assert screws.exp6(x).tobytes() == _exp6_plain(x).tobytes()
         w = x[:3]
-        assert screws.hat3(w).tobytes() == np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]).tobytes()
+        assert screws.hat3(w).tobytes() == np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]],
+                                                     [-w[1], w[0], 0.0]]).tobytes()

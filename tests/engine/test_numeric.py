@@ -47,7 +47,8 @@ def test_soft_contact_has_no_spin_about_its_normal():
 def test_idle_motion_spin_about_an_axis_through_the_contact():
     """A revolute whose axis passes through the contact point only spins the object about
     a line it can already rotate about: one idle DOF."""
-    hand = loads(one_finger("{name: A1, type: R, axis: z, point: [0, 0, 0]}", "{name: C1, point: [0, 0, 50]}"), "i.yaml")
+    hand = loads(one_finger("{name: A1, type: R, axis: z, point: [0, 0, 0]}", "{name: C1, point: [0, 0, 50]}"),
+                 "i.yaml")
     r = analyze(hand)
     assert (r.object_dof, r.idle_dof, r.config_dof) == (3, 1, 4)
 
@@ -56,7 +57,8 @@ def test_prismatic_and_helical_fingers():
     hand = loads(one_finger("{name: P1, type: P, axis: x}", "{name: C1, point: [0, 0, 50]}"), "p.yaml")
     assert numeric.figures(hand).object_dof == 4  # T(x)·S(C1)
     hand = loads(
-        one_finger("{name: H1, type: H, axis: z, point: [0, 0, 0], pitch: 2}", "{name: C1, type: rigid, point: [0, 0, 50]}"),
+        one_finger("{name: H1, type: H, axis: z, point: [0, 0, 0], pitch: 2}",
+                   "{name: C1, type: rigid, point: [0, 0, 50]}"),
         "h.yaml",
     )
     f = numeric.figures(hand)
@@ -66,7 +68,8 @@ def test_prismatic_and_helical_fingers():
 
 
 def test_locking_removes_motion_and_rejects_unknown_names():
-    hand = loads(one_finger("{name: A1, type: R, axis: y, point: [0, 0, 0]}", "{name: C1, type: rigid, point: [0, 0, 50]}"), "l.yaml")
+    hand = loads(one_finger("{name: A1, type: R, axis: y, point: [0, 0, 0]}",
+                            "{name: C1, type: rigid, point: [0, 0, 50]}"), "l.yaml")
     assert numeric.figures(hand).uncontrollable_dof == 0
     assert numeric.figures(hand, locked=()).uncontrollable_dof == 1
     with pytest.raises(ValueError, match="unknown joint coordinates"):
@@ -74,7 +77,8 @@ def test_locking_removes_motion_and_rejects_unknown_names():
 
 
 def test_membership_is_local_and_exact():
-    hand = loads(one_finger("{name: A1, type: R, axis: y, point: [0, 0, 0]}", "{name: C1, type: rigid, point: [0, 0, 50]}"), "m.yaml")
+    hand = loads(one_finger("{name: A1, type: R, axis: y, point: [0, 0, 0]}",
+                            "{name: C1, type: rigid, point: [0, 0, 50]}"), "m.yaml")
     ok, res = numeric.contains(hand, screws.exp6(screws.rotation_twist([0, 1, 0], [0, 0, 0]) * 0.3))
     assert ok and res < 1e-12
     ok, res = numeric.contains(hand, screws.exp6(np.array([0, 0, 0, 0, 0, 1.0])))
@@ -110,7 +114,8 @@ def test_near_singular_hand_is_inconclusive_not_rejected():
 fingers:
   - joints:
       - {name: S1, type: S, point: [41, 35, -11]}
-      - {name: U1, type: U, axes: [[-0.44211045443671915, 0.01913267007929376, 0.8967565372013715], [-0.6259820323796544, 0.7798374799519687, 0]], point: [44, 42, -29.5]}
+      - {name: U1, type: U, axes: [[-0.44211045443671915, 0.01913267007929376, 0.8967565372013715],
+                                   [-0.6259820323796544, 0.7798374799519687, 0]], point: [44, 42, -29.5]}
       - {name: H1, type: H, axis: y, point: [15, -21, 26.5], pitch: -5}
     contact: {name: C1, type: rigid, point: [-49.5, 34, 23.5]}
 """,

@@ -25,7 +25,8 @@ from tests.paths import ROOT as REPO
 DEADLINE = timedelta(milliseconds=500)  # per input, generous for a loaded 2-core machine
 #: examples per test; FUZZ_EXAMPLES=5000 for a long local hunt
 FUZZ = settings(
-    max_examples=int(os.environ.get("FUZZ_EXAMPLES", "150")), deadline=DEADLINE, suppress_health_check=[HealthCheck.too_slow], derandomize=not os.environ.get("FUZZ_EXAMPLES")
+    max_examples=int(os.environ.get("FUZZ_EXAMPLES", "150")), deadline=DEADLINE,
+    suppress_health_check=[HealthCheck.too_slow], derandomize=not os.environ.get("FUZZ_EXAMPLES")
 )
 
 ROOT = REPO / "search_spaces"

@@ -271,7 +271,8 @@ BAD = [
     (links("palm", "a") + rev("j", "palm", "nowhere"), "palm", ["a"], {}, "is not a URDF file Pinocchio can read"),
     (links("palm", "a", "b") + rev("j", "palm", "a") + rev("k", "palm", "b"), "a", ["b"], {},
      "--tip: 'b' is not a descendant of the palm 'a'"),
-    (links("palm", "a") + rev("j", "palm", "a"), "a", ["palm"], {}, "--tip: 'palm' is not a descendant of the palm 'a'"),
+    (links("palm", "a") + rev("j", "palm", "a"), "a", ["palm"], {},
+     "--tip: 'palm' is not a descendant of the palm 'a'"),
     (links("palm", "a"), "palm", ["a"], {}, "Two root links found"),
     (links("palm", "a") + rev("j", "palm", "a"), "hand", ["a"], {}, "--palm: no link or frame 'hand'"),
     (links("palm", "a") + rev("j", "palm", "a"), "palm", ["tip"], {}, "--tip: no link or frame 'tip'"),
@@ -306,7 +307,8 @@ def test_bad_urdf_gets_one_line_error(tmp_path, capsys, body, palm, tips, q, mes
 def test_bad_cli_values(tmp_path, capsys):
     p = two_urdf(tmp_path)
     src = [str(p), "--palm", "palm", "--tip", "t1"]
-    for extra, msg in ((["--q", "f1.A"], "--q: must be NAME=VALUE"), (["--tip-offset=1,2"], "--tip-offset: must be X,Y,Z"),
+    for extra, msg in ((["--q", "f1.A"], "--q: must be NAME=VALUE"),
+                       (["--tip-offset=1,2"], "--tip-offset: must be X,Y,Z"),
                        (["--tip-offset=0,0,0", "--tip-offset=0,0,1"], "--tip-offset: give one X,Y,Z offset")):
         assert main(["analyze", *src, *extra]) == 2
         assert msg in capsys.readouterr().err

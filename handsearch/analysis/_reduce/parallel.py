@@ -142,7 +142,8 @@ def _search_middle(ctx: _Ctx, fingers, left, right, dim, tangent) -> tuple[list[
     best_first = None
     for pool in (finite_c, cands):
         for combo in itertools.permutations(pool, need):
-            facs = ([left] if left.kind is not Kind.I else []) + list(combo) + ([right] if right.kind is not Kind.I else [])
+            facs = (([left] if left.kind is not Kind.I else []) + list(combo)
+                    + ([right] if right.kind is not Kind.I else []))
             if _rank_at_identity(facs, ctx.scale) != dim:
                 continue
             tried += 1
@@ -204,12 +205,14 @@ def _intersect_sets(ctx: _Ctx, a: _Set, b: _Set, fingers) -> tuple[_Set, list[tu
     if h is not None and h.dim == dim:
         v = _verdict(ctx, fingers, [h])
         if v == "finite":
-            return done([h], f"the tangent space at the reference is the Lie algebra of {h}; {h} lies in the motion set (finite check) and has its dimension {dim}", v)
+            return done([h], f"the tangent space at the reference is the Lie algebra of {h}; "
+                             f"{h} lies in the motion set (finite check) and has its dimension {dim}", v)
     found, v = _search_middle(ctx, fingers, L, Rr, dim, tangent)
     if found is not None:
         why = (
             "a middle factor found among the hand's rotations and translations; "
-            + ("the numeric check confirms it for finite displacements" if v == "finite" else "it agrees with the motion set only to first order (no finite product found)")
+            + ("the numeric check confirms it for finite displacements" if v == "finite"
+               else "it agrees with the motion set only to first order (no finite product found)")
         )
         return done(found, why, v)
     text = f"{dim}-dimensional motion set" + (f" ⊇ {_text(facs)}" if facs else " (not a product of subgroups)")

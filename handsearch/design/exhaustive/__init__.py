@@ -41,6 +41,7 @@ Spaces with ``sample: N`` are sampled instead (N seeded random layouts, deduped 
 
 from __future__ import annotations
 
+from handsearch.design.defaults import CHUNK, LAYOUT_TIMEOUT
 from handsearch.design.exhaustive._refine import (
            FINITE_BATCH,
            FINITE_BATCH_MAX,
@@ -49,8 +50,7 @@ from handsearch.design.exhaustive._refine import (
            top_warning,
 )
 from handsearch.design.exhaustive._run import RunSummary, enumerate_space
-from handsearch.design.exhaustive._tasks import CHUNK, SAMPLE_CHUNK
-from handsearch.design.workers import LAYOUT_TIMEOUT
+from handsearch.design.exhaustive._tasks import SAMPLE_CHUNK
 
 __all__ = [
            "CHUNK",

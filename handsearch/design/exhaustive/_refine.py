@@ -67,9 +67,20 @@ def finite_task(task: FiniteTask) -> np.ndarray:
     return finite_refuted(worker_catalog(), task.layouts, seed=task.seed, mask=task.mask)
 
 
+class _Pending(NamedTuple):
+    """Analyses handed to the workers by :meth:`Refiner._submit`, not yet stored."""
+
+    keys: list
+    stage: str
+    store: dict
+    bar: object
+    results: object  #: the workers' results, in order
+    spent: float  #: seconds spent handing them over
+
+
 class Refiner:
     """Rank, clear in bulk, judge in rank order, analyse the top (the package docstring's
-    stage 3).
+    stage 3): :meth:`refine`, then :meth:`start_full` and :meth:`finish_full`.
 
     Holds the run's screen table and updates it in place as rows are tested (the batched
     finite test), judged (:func:`~handsearch.design.judge.judge_scores`, cached in
@@ -89,7 +100,6 @@ class Refiner:
         self.figures: dict[str, object] = {}  #: the judge's numeric figures of rows judged by this run
         self.final: dict[str, dict] = {}
         self.stopped: str | None = None
-        self._on_top = None  #: :meth:`run`'s ``on_top``, until called
         self.finite_tested = self.finite_refuted = 0
         self.timings = {"finite_s": 0.0, "judge_s": 0.0, "full_s": 0.0}
         self.progress = progress
@@ -123,7 +133,8 @@ class Refiner:
             edge = pd.concat([ranked.head(self.top).drop(columns=["rank", "feasible", "violations"]),
                               self.base.iloc[self.order[self.w : self.w + 1]]])
             first_out = self.base.iloc[self.order[self.w]]["key"]
-            if first_out not in set(ranking.rank(edge, self.space.rank_by, self.space.constraints)["key"].head(self.top)):
+            if first_out not in set(
+                    ranking.rank(edge, self.space.rank_by, self.space.constraints)["key"].head(self.top)):
                 return ranked
             self.w = min(2 * self.w, len(self.order))
 
@@ -152,6 +163,11 @@ class Refiner:
     def judge(self, keys: list[str], stage: str, store: dict, bar) -> None:
         """The judge stage (rows become ``verified``) or the full analysis (``full``) of
         ``keys``, cached; applied to the table."""
+        self._collect(self._submit(keys, stage, store, bar))
+
+    def _submit(self, keys: list[str], stage: str, store: dict, bar) -> _Pending:
+        """Hand ``keys``' analyses the cache lacks to the workers (the costliest first, so
+        that they finish together: most joints, the longest analyses)."""
         t = time.perf_counter()
         self._unchanged = None
         fresh = []
@@ -163,8 +179,6 @@ class Refiner:
             else:
                 fresh.append(k)
         full = stage == "full"
-        # the costliest first (most joints: the longest analyses), so that the workers finish
-        # together; the results are stored by key, whatever the order
         joints = self.base.columns.get_loc("n_joints")
         fresh.sort(key=lambda k: -int(self.base.iat[self.pos[k], joints]))
         # the full analysis starts from the judge's result and figures (figures of this run only)
@@ -172,38 +186,32 @@ class Refiner:
                           self.judged.get(k) if full else None, self.figures.pop(k, None) if full else None)
                  for k in fresh]
         results = self.pool.map(full_task, tasks)
-        if full:
-            self._top_known()  # the workers queue the top's pictures behind its analyses
-        for k, vals, fig in results:
-            store[k] = self.cache.put(stage, self.seed, k, vals)
+        return _Pending(keys, stage, store, bar, results, time.perf_counter() - t)
+
+    def _collect(self, p: _Pending) -> None:
+        """Store the results of :meth:`_submit` as they come, then apply them to the table."""
+        t = time.perf_counter()
+        for k, vals, fig in p.results:
+            p.store[k] = self.cache.put(p.stage, self.seed, k, vals)
             if fig is not None:
                 self.figures[k] = fig
-            bar.update(1)
+            p.bar.update(1)
         loc = {c: self.base.columns.get_loc(c) for c in self.base.columns}
-        for k in keys:  # in place: the table may have millions of rows
-            for c, v in store[k].items():
+        for k in p.keys:  # in place: the table may have millions of rows
+            for c, v in p.store[k].items():
                 if c in loc:
                     self.base.iat[self.pos[k], loc[c]] = v
-        self.timings["full_s" if full else "judge_s"] += time.perf_counter() - t
+        self.timings["full_s" if p.stage == "full" else "judge_s"] += p.spent + time.perf_counter() - t
 
-    def _top_known(self) -> None:
-        if self._on_top is not None:
-            call, self._on_top = self._on_top, None
-            call()
-
-    # -- the loop
-    def run(self, on_top=None) -> pd.DataFrame:
-        """Refine, then analyse the top in full; returns the ranked table.
-
-        ``on_top(head)`` is called once with the top's rows when they are final (the full
-        analysis repeats the judge's figures, so it cannot reorder them): as soon as the
-        full analyses are handed to the workers, so that work queued by it runs behind them.
-        """
+    # -- the stages
+    def refine(self) -> pd.DataFrame:
+        """Rank, clear in bulk and judge until the top holds judged rows only (or a limit
+        stops it); returns the ranked table, its top final."""
         from tqdm import tqdm
 
         top, ranked = self.top, self.rank()
-        bar = tqdm(total=min(top, len(ranked)), unit="layout", file=sys.stderr, disable=not self.progress,
-                   desc=f"judge top {self.space.name}", dynamic_ncols=True)
+        self.bar = tqdm(total=min(top, len(ranked)), unit="layout", file=sys.stderr, disable=not self.progress,
+                        desc=f"judge top {self.space.name}", dynamic_ncols=True)
         nb = FINITE_BATCH
         while True:
             head = ranked.head(top)
@@ -224,28 +232,41 @@ class Refiner:
             else:
                 if self.judge_limit is not None:
                     need = need[: self.judge_limit - len(self.judged)]
-                bar.total = max(bar.total, len(self.judged) + len(need))
-                log.info("judging %d layout(s) entering the top %d (%d judged so far)", len(need), top, len(self.judged))
-                self.judge(need, "judge", self.judged, bar)
+                self.bar.total = max(self.bar.total, len(self.judged) + len(need))
+                log.info("judging %d layout(s) entering the top %d (%d judged so far)", len(need), top,
+                         len(self.judged))
+                self.judge(need, "judge", self.judged, self.bar)
             ranked = self.rank()
-        bar.set_description(f"full analysis {self.space.name}")
-        head = ranked.head(top)
-        self._on_top = None if on_top is None else (lambda: on_top(head))
-        keys = [k for k in head["key"] if k in self.judged and self.judged[k].get("stage") != "failed"]
-        bar.reset(total=len(keys))
-        # all at once (the workers balance them) unless the clock is checked between batches
+        return ranked
+
+    def start_full(self, ranked: pd.DataFrame) -> list[str]:
+        """Hand the full analyses of the judged top rows to the workers (all of them; the
+        first batch of ``jobs`` under a time limit, whose clock is checked between batches),
+        so that work queued next runs behind them.  Returns the keys; see :meth:`finish_full`."""
+        self._head = list(ranked.head(self.top)["key"])
+        keys = [k for k in self._head if k in self.judged and self.judged[k].get("stage") != "failed"]
+        self.bar.set_description(f"full analysis {self.space.name}")
+        self.bar.reset(total=len(keys))
         step = self.pool.jobs if self.time_limit is not None else max(1, len(keys))
-        for i in range(0, len(keys), step):
+        self._batches = [keys[i : i + step] for i in range(0, len(keys), step)]
+        self._first = self._submit(self._batches.pop(0), "full", self.final, self.bar) if self._batches else None
+        return keys
+
+    def finish_full(self) -> pd.DataFrame:
+        """The full analyses started by :meth:`start_full` (and the batches after, while the
+        clock allows); returns the final ranked table."""
+        if self._first is not None:
+            self._collect(self._first)
+        for batch in self._batches:
             if self.out_of_time():
                 self.stopped = self.stopped or f"--time-limit {self.time_limit:g}"
                 break
-            self.judge(keys[i : i + step], "full", self.final, bar)
-        self._top_known()
-        bar.close()
-        before = list(ranked.head(top)["key"])
+            self.judge(batch, "full", self.final, self.bar)
+        self.bar.close()
         ranked = self.rank_all()
-        if list(ranked.head(top)["key"]) != before:  # the full stage repeats the judge's figures
-            log.warning("the full analysis changed the order of the top %d (it should repeat the judge's figures)", top)
+        if list(ranked.head(self.top)["key"]) != self._head:  # the full stage repeats the judge's figures
+            log.warning("the full analysis changed the order of the top %d (it should repeat the judge's figures)",
+                        self.top)
         return ranked
 
     def counts(self, ranked: pd.DataFrame) -> dict:
@@ -272,7 +293,7 @@ def top_warning(counts: dict, top: int) -> str | None:
     True
     >>> top_warning({"top_stable": False, "top_verified": 3, "top_full": 3, "stopped_by": "--judge-limit 40"}, 5)
     "stopped by --judge-limit 40: only 3 of the top 5 rows are verified (column 'verified'); the others carry screen bounds and may rank too high"
-    """
+    """  # noqa: E501
     n = min(top, counts["screened"]) if "screened" in counts else top
     bad = counts.get("top_failed", 0)
     if counts.get("top_stable") and counts.get("top_full", n) + bad >= n and not bad:

@@ -6,22 +6,18 @@ import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import pandas as pd
 
 from handsearch.core.files import ensure_dir
 from handsearch.design import export, layouts
+from handsearch.design.defaults import CHUNK, LAYOUT_TIMEOUT
 from handsearch.design.exhaustive._refine import Refiner, top_warning
-from handsearch.design.exhaustive._tasks import (
-    CHUNK,
-    kernel_path,
-    prepare_checkpoint,
-    screen_stage,
-    tasks,
-)
+from handsearch.design.exhaustive._tasks import kernel_path, prepare_checkpoint, screen_stage, tasks
 from handsearch.design.screen import SCREEN_VERSION
 from handsearch.design.space import Space, load_space
-from handsearch.design.workers import LAYOUT_TIMEOUT, Pool
+from handsearch.design.workers import Pool
 from handsearch.report import tables
 
 log = logging.getLogger("handsearch.design.exhaustive")
@@ -73,6 +69,48 @@ def _failed(ref: Refiner) -> list[dict]:
     return [{"key": k, "failure": d.get("failure", "")} for k, d in sorted(full.items()) if d.get("stage") == "failed"]
 
 
+class _Run(NamedTuple):
+    """One run's inputs, resolved (the space's defaults filled in)."""
+
+    space_path: str | Path
+    space: Space
+    out: Path
+    jobs: int
+    top: int
+    seed: int
+    limit: int | None
+    chunk_size: int
+    layout_timeout: float | None
+    judge_limit: int | None
+    time_limit: float | None
+
+
+def _timings(run: _Run, t0: float, t_cat: float, t_screen: float, screened_now: int, ref: Refiner,
+             t_full: float, t_export: float) -> dict:
+    return {"catalog_s": round(t_cat, 3), "screen_s": round(t_screen, 3),
+            "screen_rate_per_core": round(screened_now / max(t_screen, 1e-9) / run.jobs) if screened_now else None,
+            **{k: round(v, 3) for k, v in ref.timings.items()}, "refine_s": round(t_full, 3),
+            "export_s": round(t_export, 3), "total_s": round(time.perf_counter() - t0, 3)}
+
+
+def _manifest(run: _Run, cat: layouts.Catalog, summary: RunSummary, versions: dict, failed: list[dict],
+              kernels: str) -> dict:
+    """``manifest.json`` (documented in ``results/README.md``)."""
+    sp = run.space
+    manifest = {
+        "space": str(run.space_path), "space_name": sp.name, "space_sha256": sp.digest, "seed": run.seed,
+        "top": run.top, "limit": run.limit, "judge_limit": run.judge_limit, "time_limit": run.time_limit,
+        "jobs": run.jobs, "chunk_size": run.chunk_size, "mode": "sample" if sp.sample else "exhaustive",
+        "symmetries": [s.name for s in cat.symmetries], "counts": summary.counts, "timings": summary.timings,
+        "versions": versions, "columns": list(summary.table.columns),
+        "rank_by": [str(k) for k in sp.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "layout_timeout_s": run.layout_timeout, "failed": failed, "kernels": kernels,
+    }
+    if summary.warning:
+        manifest["warning"] = summary.warning
+    return manifest
+
+
 def enumerate_space(
     space: str | Path,
     out: str | Path | None = None,
@@ -100,11 +138,11 @@ def enumerate_space(
     progress bars on stderr (the command line's default).
     """
     t0 = time.perf_counter()
-    space_path = space
-    sp = load_space(space_path)
-    seed = sp.seed if seed is None else seed
-    top = sp.top if top is None else top
-    out = Path(out) if out is not None else Path("results") / sp.name
+    sp = load_space(space)
+    run = _Run(space, sp, Path(out) if out is not None else Path("results") / sp.name, jobs,
+               sp.top if top is None else top, sp.seed if seed is None else seed, limit, chunk_size,
+               layout_timeout, judge_limit, time_limit)
+    out, top, seed = run.out, run.top, run.seed
     ensure_dir(out)
     ck = out / "checkpoint"
     cat = layouts.catalog(sp)
@@ -118,13 +156,14 @@ def enumerate_space(
         df, screened_now, streamed_now, t_screen = screen_stage(sp, todo, total, ck, pool, progress)
         t2 = time.perf_counter()
         ref = Refiner(sp, df, ck, pool, seed, top, progress, judge_limit, time_limit)
-        drawing: list = []  # the top's drawings, queued as soon as the top is final
-
-        def draw(head: pd.DataFrame) -> None:
-            if report:
-                drawing[:] = [head, pool.queue(export.draw, export.draw_tasks(head, _top_hands(cat, sp, head), out))]
-
-        ranked = ref.run(draw)
+        ranked = ref.refine()
+        ref.start_full(ranked)
+        # the top is final (the full analysis repeats the judge's figures): its drawings
+        # queue behind its full analyses
+        head = ranked.head(top)
+        hands = _top_hands(cat, sp, head)
+        drawing = pool.queue(export.draw, export.draw_tasks(head, hands, out)) if report else []
+        ranked = ref.finish_full()
         t_full = time.perf_counter() - t2
 
         t3 = time.perf_counter()
@@ -134,33 +173,16 @@ def enumerate_space(
         warning = top_warning(counts, top)
         if warning:  # the CLI prints it (RunSummary.warning); every output file carries it
             log.info("%s", warning)
-        head = ranked.head(top)
-        hands = _top_hands(cat, sp, head)
+        drawn, head = head, ranked.head(top)
+        if list(drawn["key"]) != list(head["key"]):  # finish_full warned: redraw what is shown
+            hands = _top_hands(cat, sp, head)
+            drawing = pool.queue(export.draw, export.draw_tasks(head, hands, out)) if report else []
         details = export.write_top(head, hands, {**ref.judged, **ref.final}, sp, seed, out)
         export.write_outputs(ranked, out, f"handsearch enumerate {sp.name}", counts, details, warning=warning,
                              report=report)
         versions = export.versions()
-        if drawing:
-            drawn, queued = drawing
-            pool.finish(queued)  # the drawings' errors surface here
-            if list(drawn["key"]) != list(head["key"]):  # run() says it cannot be
-                log.warning("the top changed after it was drawn: drawing it again")
-                list(pool.map(export.draw, export.draw_tasks(head, hands, out)))
-    t_export = time.perf_counter() - t3
-    timings = {"catalog_s": round(t_cat, 3), "screen_s": round(t_screen, 3),
-               "screen_rate_per_core": round(screened_now / max(t_screen, 1e-9) / jobs) if screened_now else None,
-               **{k: round(v, 3) for k, v in ref.timings.items()}, "refine_s": round(t_full, 3),
-               "export_s": round(t_export, 3), "total_s": round(time.perf_counter() - t0, 3)}
-    manifest = {
-        "space": str(space_path), "space_name": sp.name, "space_sha256": sp.digest, "seed": seed,
-        "top": top, "limit": limit, "judge_limit": judge_limit, "time_limit": time_limit, "jobs": jobs,
-        "chunk_size": chunk_size, "mode": "sample" if sp.sample else "exhaustive",
-        "symmetries": [s.name for s in cat.symmetries], "counts": counts, "timings": timings,
-        "versions": versions, "columns": list(ranked.columns),
-        "rank_by": [str(k) for k in sp.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "layout_timeout_s": layout_timeout, "failed": failed, "kernels": path,
-    }
-    if warning:
-        manifest["warning"] = warning
-    tables.write_manifest(out, manifest)
-    return RunSummary(out, counts, timings, ranked, warning)
+        pool.finish(drawing)  # the drawings' errors surface here
+    timings = _timings(run, t0, t_cat, t_screen, screened_now, ref, t_full, time.perf_counter() - t3)
+    summary = RunSummary(out, counts, timings, ranked, warning)
+    tables.write_manifest(out, _manifest(run, cat, summary, versions, failed, path))
+    return summary

@@ -23,10 +23,6 @@ from handsearch.design.workers import Pool, worker_catalog
 
 log = logging.getLogger("handsearch.design.exhaustive")
 
-#: default chunk size (candidate layouts per screened batch of an exhaustive space: about a
-#: third are distinct layouts; a screen call costs some 20 ms whatever its size, so larger
-#: batches screen faster, and a space still splits into enough tasks for every worker)
-CHUNK = 8192
 SAMPLE_CHUNK = 2048  #: samples per screened batch of a sampled space, at most (every one distinct)
 
 

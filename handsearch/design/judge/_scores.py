@@ -1,4 +1,5 @@
-"""The judge and the full analysis of one layout: the numeric judge's generic figures and finite primitive checks, then the symbolic analysis of the top.
+"""The judge and the full analysis of one layout: the numeric judge's generic figures and finite primitive checks, then
+the symbolic analysis of the top.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""The catalog of a space: every finger design at every base, the segments of the candidate stream, the palm symmetries (built once per space and process).
+"""The catalog of a space: every finger design at every base, the segments of the candidate stream, the palm symmetries
+(built once per space and process).
 """
 
 from __future__ import annotations

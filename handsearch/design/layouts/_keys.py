@@ -1,4 +1,5 @@
-"""Rounded geometry keys of designs, numbered once per vector (what tells two designs, or a design and its image under a palm map, apart).
+"""Rounded geometry keys of designs, numbered once per vector (what tells two designs, or a design and its image under a
+palm map, apart).
 """
 
 from __future__ import annotations
@@ -91,7 +92,8 @@ class _Vectors:
         for i, (ids, pids, _, _) in enumerate(geo):
             A[i, : len(ids)] = ids
             P[i, : len(pids)] = pids
-        head = np.array([(d.base, tops.setdefault(d.topology, len(tops)), contacts.setdefault(d.contact_type, len(contacts)),
+        head = np.array([(d.base, tops.setdefault(d.topology, len(tops)),
+                          contacts.setdefault(d.contact_type, len(contacts)),
                           pitches.setdefault(d.pitch, len(pitches)) if "H" in d.topology else -1, g[2], g[3])
                          for d, g in zip(designs, geo)], dtype=np.int64).reshape(n, 6)
         return {"head": head, "axes": A, "points": P, "pitches": list(pitches)}

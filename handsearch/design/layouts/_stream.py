@@ -81,17 +81,18 @@ def chunks(cat: Catalog, size: int = 4096) -> Chunks:
     return Chunks(cat, size)
 
 
-def _segment_rows(cat: Catalog, s: int, a: int, b: int) -> np.ndarray:
+def _rows_at(cat: Catalog, s: int, pos: np.ndarray) -> np.ndarray:
+    """The candidates at positions ``pos`` of segment ``s``: a mixed-radix number, one digit
+    per base of the segment (its designs), read into choice numbers."""
     combo = cat.segments[s]
     radices = [int(cat.base_start[c + 1] - cat.base_start[c]) for c in combo]
-    idx = np.arange(a, b, dtype=np.int64)
-    digits = np.unravel_index(idx, radices)
+    digits = np.unravel_index(pos, radices)
     return np.stack([cat.base_start[c] + d for c, d in zip(combo, digits)], axis=1).astype(np.int64)
 
 
 def chunk_layouts(cat: Catalog, chunk: Chunk) -> np.ndarray:
     """All candidate layouts ``(B, n)`` of a chunk (choice numbers, sorted per row)."""
-    rows = [_segment_rows(cat, s, a, b) for s, a, b in chunk.parts]
+    rows = [_rows_at(cat, s, np.arange(a, b, dtype=np.int64)) for s, a, b in chunk.parts]
     return np.concatenate(rows) if rows else np.zeros((0, 0), np.int64)
 
 
@@ -127,9 +128,3 @@ def sample_layouts(cat: Catalog, n: int, seed: int, index: int = 0) -> dict[int,
         groups.setdefault(rows.shape[1], []).append(rows)
     return {k: canonical_form(cat, np.concatenate(v)) for k, v in sorted(groups.items())}
 
-
-def _rows_at(cat: Catalog, s: int, pos: np.ndarray) -> np.ndarray:
-    combo = cat.segments[s]
-    radices = [int(cat.base_start[c + 1] - cat.base_start[c]) for c in combo]
-    digits = np.unravel_index(pos, radices)
-    return np.stack([cat.base_start[c] + d for c, d in zip(combo, digits)], axis=1).astype(np.int64)

@@ -1,4 +1,5 @@
-"""Palm symmetries: the isometries that map the bases, the reference point and every target primitive onto themselves, and the orbit representatives of layouts.
+"""Palm symmetries: the isometries that map the bases, the reference point and every target primitive onto themselves,
+and the orbit representatives of layouts.
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ from handsearch.design.layouts._keys import _EYE, _match, _Vectors
 from handsearch.design.layouts._types import Catalog, Design, Symmetry
 from handsearch.design.space import Space
 from handsearch.design.space import primitives as prim
-from handsearch.design.space.library import probe_hand
 from handsearch.model.spec import (
     as_float,
 )
@@ -66,12 +66,9 @@ def _fixes_primitives(M: np.ndarray, space: Space, L: float) -> bool:
     """Every primitive's algebra is mapped onto itself by ``M`` (twists: ω → det·Mω, v → Mv)."""
     if not space.primitives:
         return True
-    probe = probe_hand(space.reference)
     det = float(np.linalg.det(M))
-    for p in space.primitives:
-        try:
-            a = prim.algebra(prim.product(p, probe))
-        except Exception:  # noqa: BLE001 - unparsable here: be safe, keep only the identity
+    for a in prim.primitive_bases(space.primitives, space.reference):
+        if a is None:  # unparsable here: be safe, keep only the identity
             return False
         b = np.hstack([det * a[:, :3] @ M.T, a[:, 3:] @ M.T])
         if linalg.overlap_dim(a, b, L) != linalg.scaled_rank(a, L):
@@ -105,13 +102,18 @@ def _lex_less(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return any_ & (a[r, first] < b[r, first])
 
 
+def _images(cat: Catalog, L: np.ndarray):
+    """Per palm symmetry but the identity: the image of each layout inside the space (rows
+    sorted), and the rows whose image is in the space."""
+    for g in cat.symmetries[1:]:
+        img = g.choice_map[L]
+        yield np.sort(img, axis=1), (img >= 0).all(axis=1)
+
+
 def canonical_mask(cat: Catalog, L: np.ndarray) -> np.ndarray:
     """True for layouts that are the smallest member of their orbit inside the space."""
     keep = np.ones(len(L), bool)
-    for g in cat.symmetries[1:]:
-        img = g.choice_map[L]
-        ok = (img >= 0).all(axis=1)
-        img = np.sort(img, axis=1)
+    for img, ok in _images(cat, L):
         keep &= ~(ok & _lex_less(img, L))
     return keep
 
@@ -119,10 +121,7 @@ def canonical_mask(cat: Catalog, L: np.ndarray) -> np.ndarray:
 def canonical_form(cat: Catalog, L: np.ndarray) -> np.ndarray:
     """The orbit representative (smallest member inside the space) of each layout."""
     best = np.sort(L, axis=1)
-    for g in cat.symmetries[1:]:
-        img = g.choice_map[L]
-        ok = (img >= 0).all(axis=1)
-        img = np.sort(img, axis=1)
-        better = ok & _lex_less(img, best)
-        best = np.where(better[:, None], img, best)
+    for img, ok in _images(cat, L):
+        best = np.where((ok & _lex_less(img, best))[:, None], img, best)
     return best
+

@@ -80,7 +80,7 @@ class Chunk:
         return sum(b - a for _, a, b in self.parts)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@dataclass(frozen=True, slots=True, eq=False, weakref_slot=True)
 class Catalog:
     """Every choice of a space, its palm symmetries and the enumeration segments."""
 

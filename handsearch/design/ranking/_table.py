@@ -1,4 +1,5 @@
-"""Rows of the ranked table: the screen's rows, their columns and stages, the primitives the batched finite test refuted.
+"""Rows of the ranked table: the screen's rows, their columns and stages, the primitives the batched finite test
+refuted.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from handsearch.design.screen import ScreenResult, choice_arrays
 from handsearch.design.screen._arrays import _rename
 from handsearch.design.space import Space
 
-__all__ = ["COLUMNS", "DEX_DIGITS", "JUDGED", "STAGES", "UNJUDGED", "apply_refuted", "primitive_columns", "round_sig", "screen_table"]
+__all__ = ["COLUMNS", "DEX_DIGITS", "JUDGED", "STAGES", "UNJUDGED", "apply_refuted", "primitive_columns", "round_sig",
+           "screen_table"]
 
 
 #: column order of ranked tables (p_<primitive> columns follow ``primitives``)

@@ -1,10 +1,11 @@
-"""The batch's arrays: per choice of a catalog, its padded twists and masks (built once per catalog); a batch's scaled twists and length scales; the screen's result.
+"""The batch's arrays: per choice of a catalog, its padded twists and masks (built once per catalog); a batch's scaled
+twists and length scales; the screen's result.
 """
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 
@@ -38,13 +39,24 @@ class ChoiceArrays:
     prim_basis: tuple[np.ndarray, ...] = field(repr=False)  #: primitives' algebras (palm units)
 
 
-@lru_cache(maxsize=8)
+_ARRAYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def choice_arrays(cat: Catalog) -> ChoiceArrays:
-    """Padded twist arrays of every choice of a catalog (cached per catalog).
+    """Padded twist arrays of every choice of a catalog, built once per catalog and kept
+    while it lives (a search builds a small catalog per task: none outlives its task)."""
+    got = _ARRAYS.get(cat)
+    if got is None:
+        got = _ARRAYS[cat] = _choice_arrays(cat)
+    return got
+
+
+def _choice_arrays(cat: Catalog) -> ChoiceArrays:
+    """:func:`choice_arrays`, built.
 
     Designs share joints, contacts and chains, so twists are computed once per joint
     geometry and contact, and names and actuation once per chain (the same floats as
-    :meth:`handsearch.spec.Finger.limb_twists`, which the tests check).
+    :meth:`handsearch.model.spec.Finger.limb_twists`, which the tests check).
     """
     designs = cat.designs
     per_top = {}  # topology -> (coordinate names, actuable mask, actuated mask, n joints)
@@ -96,8 +108,9 @@ def choice_arrays(cat: Catalog) -> ChoiceArrays:
         nj[c] = njoints
         names.append(coords)
     rot = np.linalg.norm(tw[..., :3], axis=-1) > ZERO_ROTATION
-    probe = probe_hand(cat.space.reference)
-    basis = tuple(prim.algebra(prim.product(p, probe)) for p in cat.space.primitives)
+    basis = prim.primitive_bases(cat.space.primitives, cat.space.reference)
+    if any(b is None for b in basis):  # as it raised before: the expression does not parse
+        basis = tuple(prim.algebra(prim.product(p, probe_hand(cat.space.reference))) for p in cat.space.primitives)
     return ChoiceArrays(kc, tw, rot, valid, actuable, actuated, pts, nj, tuple(names), basis)
 
 

@@ -1,4 +1,5 @@
-"""The batched screen itself: a batch of layouts to its figures (reference and generic configurations, budget pick, primitives, dexterity).
+"""The batched screen itself: a batch of layouts to its figures (reference and generic configurations, budget pick,
+primitives, dexterity).
 """
 
 from __future__ import annotations

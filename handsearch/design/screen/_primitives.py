@@ -1,4 +1,5 @@
-"""First-order primitives: each target primitive's tangent in every limb's twist span, and clear of the uncontrollable twists.
+"""First-order primitives: each target primitive's tangent in every limb's twist span, and clear of the uncontrollable
+twists.
 """
 
 from __future__ import annotations

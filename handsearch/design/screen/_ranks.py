@@ -1,4 +1,5 @@
-"""Rank decisions of stacked limb Jacobians: the DOF figures, the couplings' ranks, the ill-conditioned guard, and the dexterity at the reference.
+"""Rank decisions of stacked limb Jacobians: the DOF figures, the couplings' ranks, the ill-conditioned guard, and the
+dexterity at the reference.
 """
 
 from __future__ import annotations

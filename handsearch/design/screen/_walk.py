@@ -1,4 +1,5 @@
-"""Generic configurations: seeded kernel steps on the closure manifold, projected back by batched Newton, and the regularity probe that walks on from singular loci.
+"""Generic configurations: seeded kernel steps on the closure manifold, projected back by batched Newton, and the
+regularity probe that walks on from singular loci.
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ A primitive is **refuted** when some sample's residual exceeds ``REFUTE_FACTOR``
 the judge's zero threshold at that size: the judge computes the same residual for the same
 sample and so cannot call the containment ``finite``.  Residuals below that are left to the
 judge, so the test only ever lowers the screen's bound where the judge would too:
-refuted ⊆ not met.  ``tests/test_finite.py`` checks this against
+refuted ⊆ not met.  ``tests/design/screen/test_finite.py`` checks this against
 :func:`handsearch.engine.check.contained_in_motion` layout by layout.
 
 Examples
@@ -48,9 +48,9 @@ from __future__ import annotations
 import numpy as np
 
 from handsearch.core.batched import exp6_batch
-from handsearch.core.tolerances import RANK_TOL
+from handsearch.core.tolerances import RANK_TOL, ZERO_ROTATION
 from handsearch.design.layouts import Catalog
-from handsearch.design.screen import choice_arrays, scaled_twists
+from handsearch.design.screen._arrays import choice_arrays, scaled_twists
 from handsearch.engine import check, numeric
 
 __all__ = ["DIRECTIONS", "REFUTE_FACTOR", "finite_refuted"]
@@ -60,11 +60,12 @@ REFUTE_FACTOR = 100  #: a residual this many times the judge's zero threshold re
 
 
 def _scaled_basis(b: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """Primitive generators ``(n, 6)`` palm units → ``(B, n, 6)`` scaled as :func:`handsearch.engine.numeric._scaled`."""
+    """Primitive generators ``(n, 6)`` palm units → ``(B, n, 6)`` scaled as
+    :func:`handsearch.core.linalg.scaled_twist` scales one."""
     out = np.broadcast_to(b, (len(scale),) + b.shape).copy()
     if not len(b):
         return out
-    rot = np.linalg.norm(b[:, :3], axis=1) > 1e-12
+    rot = np.linalg.norm(b[:, :3], axis=1) > ZERO_ROTATION
     nv = np.linalg.norm(b[:, 3:], axis=1)
     out[:, rot, 3:] /= scale[:, None, None]
     out[:, ~rot, 3:] /= np.where(nv[~rot] > 0, nv[~rot], 1.0)[None, :, None]

@@ -53,7 +53,8 @@ from __future__ import annotations
 from handsearch.design.defaults import BATCH, SAMPLERS
 from handsearch.design.search._loop import SearchConfig, SearchResult, search
 from handsearch.design.search._study import distinct_rows, first_trials
-from handsearch.design.search.objectives import objective_names, objective_values, parse_duration
+from handsearch.design.search.durations import parse_duration
+from handsearch.design.search.objectives import objective_names, objective_values
 from handsearch.design.search.outputs import finish, rebuild
 
 __all__ = ["BATCH", "SAMPLERS", "SearchConfig", "SearchResult", "distinct_rows", "finish", "first_trials",

@@ -18,6 +18,7 @@ from handsearch.core import kernels
 from handsearch.design import ranking
 from handsearch.design.defaults import BATCH, SAMPLERS
 from handsearch.design.search._evaluate import finite_line, judge_top, screen_layouts, top_keys
+from handsearch.design.search._optuna import internals
 from handsearch.design.search._optuna.samplers import FitCache, make_sampler
 from handsearch.design.search._optuna.storage import (
     DRAWN_ATTR,
@@ -39,14 +40,14 @@ from handsearch.design.search._study import (
     slot_seed,
     study_config,
 )
+from handsearch.design.search.durations import parse_duration
 from handsearch.design.search.local import LOCAL_SHARE, LOCAL_START, neighbours
 from handsearch.design.search.objectives import (
     constraint_values,
     constraints_ok,
     objective_values,
-    parse_duration,
 )
-from handsearch.design.search.outputs import finish
+from handsearch.design.search.outputs import Outputs, finish
 from handsearch.design.search.params import Layout, Plan, search_plan, suggest_layout
 from handsearch.design.space import Space, load_space
 from handsearch.design.workers import Pool
@@ -157,8 +158,9 @@ class _Search:
             if slot is not None:  # one sampler per slot: a draw depends on the completed trials only
                 self.study.sampler = make_sampler(cfg.sampler, slot_seed(cfg.seed, slot, b.others), self.fits)
             tr = self.study.ask()
-            self.hb.add(tr._trial_id)  # first the heartbeat, then the worker's name (see recover_stale)
-            self.study._storage.set_trial_system_attr(tr._trial_id, WORKER_ATTR, self.st.worker)
+            tid = internals.trial_id(tr)
+            self.hb.add(tid)  # first the heartbeat, then the worker's name (see recover_stale)
+            internals.study_storage(self.study).set_trial_system_attr(tid, WORKER_ATTR, self.st.worker)
             if slot is None:
                 slot = tr.user_attrs.get(SLOT_ATTR)
             if slot is None:  # a queued trial without a slot (enqueued by hand)
@@ -168,7 +170,7 @@ class _Search:
                     over_cap(self.study, tr, cfg.trials):
                 tr.set_user_attr("over_cap", True)  # another worker took the last places
                 self.study.tell(tr, state=TrialState.FAIL)
-                self.hb.remove(tr._trial_id)
+                self.hb.remove(internals.trial_id(tr))
                 return asked, True
             asked.append((tr, suggest_layout(tr, self.plan)))
             tr.set_user_attr(DRAWN_ATTR, True)  # a killed trial is queued again only when drawn
@@ -218,7 +220,7 @@ class _Search:
                     first_told.add(lay.key)
             except (optuna.exceptions.UpdateFinishedTrialError, RuntimeError) as exc:
                 log.warning("trial %d was finished elsewhere (%s): its result is dropped", tr.number, exc)
-            self.hb.remove(tr._trial_id)
+            self.hb.remove(internals.trial_id(tr))
         self.rows.update(fresh)
         self.spent["tell_s"] += time.perf_counter() - td
 
@@ -388,8 +390,8 @@ def search(
         pool = Pool(jobs, sp, None)
         parts = _Search(study_obj, sp, plan, st, hb, pool, cfg, t0).run()
         t_search = time.perf_counter() - t0
-        table, counts, t_out = finish(study_obj, sp, plan, pool, out, top, seed, sampler, report=report,
-                                      judge=judge, storage_label=st.label)
+        table, counts, t_out = finish(study_obj, Outputs(sp, plan, out, top, seed, sampler, st.label, report, judge),
+                                      pool)
     finally:
         hb.stop()
         if pool is not None:

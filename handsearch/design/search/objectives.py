@@ -1,38 +1,11 @@
 """The search's objectives and constraints: one score from ``rank_by`` or several columns,
-and the space's constraints as optuna's (``<= 0`` feasible); the ``--timeout`` parser."""
+and the space's constraints as optuna's (``<= 0`` feasible)."""
 
 from __future__ import annotations
 
-import math
-import re
-
 from handsearch.design.space import Space
-from handsearch.errors import HandsearchError
 
-__all__ = ["constraint_values", "constraints_ok", "directions", "objective_names", "objective_values", "parse_duration"]
-
-
-# --------------------------------------------------------------------- small parsers
-def parse_duration(text: str | float | None) -> float | None:
-    """Seconds of ``8h``, ``30m``, ``90s``, ``1h30m`` or a plain number of seconds.
-
-    >>> parse_duration("1h30m"), parse_duration("90"), parse_duration(None)
-    (5400.0, 90.0, None)
-    """
-    if text is None:
-        return None
-    s = str(text).strip().lower()
-    try:
-        v = float(s)
-    except ValueError:
-        parts = re.fullmatch(r"(?:(\d+(?:\.\d+)?)h)?(?:(\d+(?:\.\d+)?)m)?(?:(\d+(?:\.\d+)?)s)?", s)
-        if not s or parts is None or not any(parts.groups()):
-            raise HandsearchError(f"--timeout: must be a duration such as 8h, 30m, 90s or 1h30m, got {text!r}") from None
-        h, m, sec = (float(x) if x else 0.0 for x in parts.groups())
-        v = 3600 * h + 60 * m + sec
-    if not v > 0 or not math.isfinite(v):
-        raise HandsearchError(f"--timeout: must be positive, got {text!r}")
-    return v
+__all__ = ["constraint_values", "constraints_ok", "directions", "objective_names", "objective_values"]
 
 
 def objective_names(space: Space) -> list[str]:

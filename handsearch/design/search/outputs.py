@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,7 @@ from handsearch.design.judge.cache import JudgeCache
 from handsearch.design.search._evaluate import JudgeTask, judge_task, judge_top
 from handsearch.design.search._optuna.storage import LOCAL_ATTR, mask_url, open_storage
 from handsearch.design.search._study import distinct_rows, first_trials, fixed_layout, params_by_key
+from handsearch.design.search.hypervolume import hypervolume
 from handsearch.design.search.objectives import objective_names, objective_values
 from handsearch.design.search.params import Plan, layout_catalog, search_plan
 from handsearch.design.space import Space, loads
@@ -63,9 +65,7 @@ def hypervolume_curve(values: np.ndarray, maximise: list[bool], points: int = 10
         return np.zeros(0, int), np.zeros(0)
     ref = v.max(0) + 1.0
     grid = np.unique(np.linspace(1, len(v), min(points, len(v))).astype(int))
-    from optuna._hypervolume import compute_hypervolume
-
-    hv = [compute_hypervolume(v[:n], ref) if v.shape[1] > 1 else float(ref[0] - v[:n, 0].min()) for n in grid]
+    hv = [hypervolume(v[:n], ref) for n in grid]
     return grid, np.array(hv)
 
 
@@ -173,44 +173,76 @@ def _plots(out: Path, ranked: pd.DataFrame, sp: Space, extra: dict) -> None:
     plt.close(fig)
 
 
-def finish(study: optuna.Study, sp: Space, plan: Plan, pool: Pool, out: Path, top: int, seed: int,
-           sampler: str, report: bool = True, judge: bool = True, storage_label: str = "") -> tuple[pd.DataFrame, dict, float]:
+@dataclass(frozen=True, slots=True)
+class Outputs:
+    """What :func:`finish` builds: the space and its plan, the run folder and the study's
+    settings (``top``, ``seed``, ``sampler``); ``report``: the hand files, drawings, plots and
+    report (else only the tables and the manifest); ``judge``: judge and analyse the top."""
+
+    space: Space
+    plan: Plan
+    out: Path
+    top: int
+    seed: int
+    sampler: str
+    storage_label: str = ""
+    report: bool = True
+    judge: bool = True
+
+
+def _summary(o: Outputs, counts: dict) -> str:
+    """The report's one-paragraph summary of the search."""
+    return (f"{counts.get('trials', 0)} trials ({o.sampler}), {counts.get('distinct', 0)} distinct layouts evaluated "
+            f"({counts.get('repeats', 0)} repeats cost nothing), {counts.get('feasible', 0)} feasible, "
+            f"{counts.get('pareto', 0)} on the Pareto front of {', '.join(objective_names(o.space))}; "
+            f"{counts.get('judged', 0)} judged, top {counts.get('full', 0)} fully analysed.")
+
+
+def _top_hands(o: Outputs, head: pd.DataFrame, designs: dict) -> dict:
+    """The hands of the top rows, by key, named by rank (each from its own drawn designs)."""
+    hands = {}
+    for _, r in head.iterrows():
+        d = designs[r["key"]]
+        hands[r["key"]] = layouts.build_hand(layout_catalog(o.space, d), list(range(len(d))),
+                                             actuated=tuple(str(r["actuated"]).split()),
+                                             name=f"{o.space.name}-rank-{int(r['rank']):04d}")
+    return hands
+
+
+def _manifest(o: Outputs, study: optuna.Study, ranked: pd.DataFrame, counts: dict) -> dict:
+    """``manifest.json`` of a search (documented in ``results/README.md``)."""
+    sp = o.space
+    return {
+        "command": "search", "space": sp.source, "space_name": sp.name, "space_sha256": sp.digest, "seed": o.seed,
+        "top": o.top, "sampler": o.sampler, "objectives": objective_names(sp), "study": study.study_name,
+        "storage": mask_url(o.storage_label), "counts": counts, "columns": list(ranked.columns),
+        "rank_by": [str(k) for k in sp.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "kernels": kernels.path(),
+    }
+
+
+def finish(study: optuna.Study, o: Outputs, pool: Pool) -> tuple[pd.DataFrame, dict, float]:
     """Build the ranked table from the study and write every output; returns table, counts, seconds."""
     t0 = time.perf_counter()
-    out = Path(out)
-    ranked, counts, extra = _table(study, sp, plan, pool, top, seed, sampler, judge, JudgeCache(out) if report else None)
+    sp, out = o.space, Path(o.out)
+    ranked, counts, extra = _table(study, sp, o.plan, pool, o.top, o.seed, o.sampler, o.judge,
+                                   JudgeCache(out) if o.report else None)
     md = {"raw": "-", "candidates": "-", "unique": "-", "screened": counts.get("distinct", 0),
           "feasible": counts.get("feasible", 0), "full": counts.get("full", 0)}
-    summary = (f"{counts.get('trials', 0)} trials ({sampler}), {counts.get('distinct', 0)} distinct layouts evaluated "
-               f"({counts.get('repeats', 0)} repeats cost nothing), {counts.get('feasible', 0)} feasible, "
-               f"{counts.get('pareto', 0)} on the Pareto front of {', '.join(objective_names(sp))}; "
-               f"{counts.get('judged', 0)} judged, top {counts.get('full', 0)} fully analysed.")
     details: list[dict] = []
-    full_report = report and len(ranked) > 0
+    full_report = o.report and len(ranked) > 0
     if full_report:
         _plots(out, ranked, sp, extra)
-        head = ranked.head(top)
-        hands = {}
-        for _, r in head.iterrows():
-            designs = extra["designs"][r["key"]]
-            hands[r["key"]] = layouts.build_hand(layout_catalog(sp, designs), list(range(len(designs))),
-                                                 actuated=tuple(str(r["actuated"]).split()),
-                                                 name=f"{sp.name}-rank-{int(r['rank']):04d}")
+        head = ranked.head(o.top)
+        hands = _top_hands(o, head, extra["designs"])
         queued = pool.queue(export.draw, export.draw_tasks(head, hands, out))
-        details = export.write_top(head, hands, extra["full"], sp, seed, out, command="handsearch search")
-    export.write_outputs(ranked, out, f"handsearch search {sp.name}", md, details, summary=summary,
+        details = export.write_top(head, hands, extra["full"], sp, o.seed, out, command="handsearch search")
+    export.write_outputs(ranked, out, f"handsearch search {sp.name}", md, details, summary=_summary(o, counts),
                          images=(("pareto.png", "Pareto front"), ("convergence.png", "convergence")),
                          report=full_report)
     if full_report:
         pool.finish(queued)
-    manifest = {
-        "command": "search", "space": sp.source, "space_name": sp.name, "space_sha256": sp.digest, "seed": seed,
-        "top": top, "sampler": sampler, "objectives": objective_names(sp), "study": study.study_name,
-        "storage": mask_url(storage_label), "counts": counts, "columns": list(ranked.columns),
-        "rank_by": [str(k) for k in sp.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "kernels": kernels.path(),
-    }
-    tables.write_manifest(out, manifest)
+    tables.write_manifest(out, _manifest(o, study, ranked, counts))
     return ranked, counts, time.perf_counter() - t0
 
 
@@ -219,13 +251,15 @@ def rebuild(run: str | Path, storage: str | None = None, study: str | None = Non
     """``handsearch report RUN``: rebuild a search's outputs from its study alone."""
     out = Path(run)
     if storage is None and not (out / "study.log").exists():
-        raise HandsearchError(f"{out}: no study.log here (give the run folder of a search, or --storage URL --study NAME)")
+        raise HandsearchError(f"{out}: no study.log here (give the run folder of a search, "
+                              "or --storage URL --study NAME)")
     st = open_storage(storage, out)
     try:
         names = [s.study_name for s in optuna.get_all_study_summaries(st.storage, include_best_trial=False)]
         if study is None:
             if len(names) != 1:
-                raise HandsearchError(f"{st.label}: holds {len(names)} studies ({', '.join(names) or 'none'}): give --study NAME")
+                raise HandsearchError(f"{st.label}: holds {len(names)} studies ({', '.join(names) or 'none'}): "
+                                      "give --study NAME")
             study = names[0]
         if study not in names:
             raise HandsearchError(f"{st.label}: no study {study!r} (studies: {', '.join(names) or 'none'})")
@@ -236,8 +270,9 @@ def rebuild(run: str | Path, storage: str | None = None, study: str | None = Non
         sp = loads(s.user_attrs["space_text"], s.user_attrs.get("space_source", "<study>"),
                    toml=bool(s.user_attrs.get("space_toml")), search=True)
         with Pool(jobs, sp, None) as pool:
-            table, counts, _ = finish(s, sp, search_plan(sp), pool, out, cfg["top"] if top is None else top,
-                                      cfg["seed"], cfg["sampler"], storage_label=st.label)
+            o = Outputs(sp, search_plan(sp), out, cfg["top"] if top is None else top, cfg["seed"], cfg["sampler"],
+                        st.label)
+            table, counts, _ = finish(s, o, pool)
     finally:
         st.close()
     return table, counts, out

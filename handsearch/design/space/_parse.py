@@ -1,4 +1,5 @@
-"""Reading a design-space file: the mapping of a YAML or TOML file to a :class:`Space`, every rule broken a one-line :class:`~handsearch.errors.SpecError` naming the file and the key path.
+"""Reading a design-space file: the mapping of a YAML or TOML file to a :class:`Space`, every rule broken a one-line
+:class:`~handsearch.errors.SpecError` naming the file and the key path.
 """
 
 from __future__ import annotations
@@ -153,7 +154,8 @@ def _bases(v: Any, src: str, key: str) -> tuple[tuple[Vec, ...], tuple, tuple, N
                 if isinstance(d.get("offset"), dict):
                     _, ro = _range(d["offset"], src, f"{key}.offset", positive=False)
                     if ro is None:
-                        raise SpecError(src, f"{key}.offset", "must be a number of degrees, {min, max} or {min, max, step}, not num")
+                        raise SpecError(src, f"{key}.offset",
+                                        "must be a number of degrees, {min, max} or {min, max, step}, not num")
                     pranges.append(("offset", ro))
                     off = Fraction(0)
                 else:
@@ -223,7 +225,8 @@ def _lengths(v: Any, src: str, key: str) -> tuple[tuple[Num, ...], Range | None]
 def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
     check_keys(d, _FINGER_KEYS if allow_base else _FINGER_KEYS - {"base"}, src, key, {"topologies"})
     if ("axes" in d) == ("axes_by_joint" in d):
-        raise SpecError(src, f"{key}.axes", "give exactly one of axes (words for every joint) and axes_by_joint (words per axis slot)")
+        raise SpecError(src, f"{key}.axes",
+                        "give exactly one of axes (words for every joint) and axes_by_joint (words per axis slot)")
     tops = d["topologies"]
     if isinstance(tops, str):
         tops = [tops]
@@ -234,7 +237,8 @@ def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
     for i, t in enumerate(tops):
         k = f"{key}.topologies[{i}]"
         if not isinstance(t, str) or not t or any(c not in letters for c in t):
-            raise SpecError(src, k, f"must be a string of joint letters R, P, H, C, U, S such as RR or UR, got {show(t)}")
+            raise SpecError(src, k,
+                            f"must be a string of joint letters R, P, H, C, U, S such as RR or UR, got {show(t)}")
         if len(t) > MAX_JOINTS:
             raise SpecError(src, k, f"must have at most {MAX_JOINTS} joints, got {t}")
         if t in seen:
@@ -255,13 +259,16 @@ def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
     else:
         sa = d["axes_by_joint"]
         if not isinstance(sa, list) or not sa:
-            raise SpecError(src, f"{key}.axes_by_joint", f"must be a list (one entry per axis slot) of lists of axis words, got {show(sa)}")
+            raise SpecError(src, f"{key}.axes_by_joint",
+                            f"must be a list (one entry per axis slot) of lists of axis words, got {show(sa)}")
         slot_axes = tuple(word_list(x, f"{key}.axes_by_joint[{i}]") for i, x in enumerate(sa))
         axes = tuple(dict.fromkeys(a for x in slot_axes for a in x))
         for i, t in enumerate(seen):
             n = sum({"U": 2, "S": 0}.get(c, 1) for c in t)
             if n != len(slot_axes):
-                raise SpecError(src, f"{key}.axes_by_joint", f"must have one entry per axis slot of every topology ({t} has {n}), got {len(slot_axes)}")
+                raise SpecError(src, f"{key}.axes_by_joint",
+                                f"must have one entry per axis slot of every topology ({t} has {n}), "
+                                f"got {len(slot_axes)}")
     lengths, length_range = _lengths(d.get("length", 40), src, f"{key}.length")
     ranges: list[tuple[str, Range]] = [("length", length_range)] if length_range else []
     c = check_keys(d.get("contact", {}), {"type", "radius", "height"}, src, f"{key}.contact")
@@ -277,7 +284,8 @@ def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
     if "tilt" in d:
         t = d["tilt"]
         if not isinstance(t, dict):
-            raise SpecError(src, f"{key}.tilt", f"must be a range of degrees {{min, max}} (or {{min, max, step}}), got {show(t)}")
+            raise SpecError(src, f"{key}.tilt",
+                            f"must be a range of degrees {{min, max}} (or {{min, max, step}}), got {show(t)}")
         vals, r = _range(t, src, f"{key}.tilt", positive=False)
         if r is None:
             raise SpecError(src, f"{key}.tilt", "must be {min, max} or {min, max, step} (degrees), not num")
@@ -289,7 +297,8 @@ def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
         k = f"{key}.contact.type" + (f"[{i}]" if isinstance(ct_raw, list) else "")
         cts.append(parse_contact_type(t, src, k))
     if not cts or len(set(cts)) != len(cts):
-        raise SpecError(src, f"{key}.contact.type", f"must be a contact type or a list of distinct ones, got {show(ct_raw)}")
+        raise SpecError(src, f"{key}.contact.type",
+                        f"must be a contact type or a list of distinct ones, got {show(ct_raw)}")
     radius = _positive(c.get("radius", 15), src, f"{key}.contact.radius", allow_zero=True)
     height = _positive(c.get("height", 60), src, f"{key}.contact.height")
     pitch = parse_number(d.get("pitch", 10), src, f"{key}.pitch")
@@ -316,7 +325,8 @@ def _actuation(v: Any, src: str) -> Actuation:
     if pol == "chosen":
         p = d.get("positions")
         if not isinstance(p, list) or not p or any(isinstance(x, bool) or not isinstance(x, int) for x in p):
-            raise SpecError(src, "actuation.positions", f"must be a non-empty list of joint positions (0 = palm side, -1 = last), got {show(p)}")
+            raise SpecError(src, "actuation.positions",
+                            f"must be a non-empty list of joint positions (0 = palm side, -1 = last), got {show(p)}")
         if len(set(p)) != len(p):
             raise SpecError(src, "actuation.positions", f"must not repeat a position, got {show(p)}")
         return Actuation("chosen", tuple(p))
@@ -337,7 +347,8 @@ def _primitives(v: Any, src: str) -> tuple[PrimitiveSpec, ...]:
         k = f"primitives[{i}]"
         if isinstance(p, str):
             if p not in LIBRARY:
-                raise SpecError(src, k, f"unknown primitive {p!r} (known: {', '.join(LIBRARY)}; or give {{name, motion}})")
+                raise SpecError(src, k,
+                                f"unknown primitive {p!r} (known: {', '.join(LIBRARY)}; or give {{name, motion}})")
             out.append(PrimitiveSpec(p, LIBRARY[p].motion))
         else:
             d = check_keys(p, {"name", "motion"}, src, k, {"name", "motion"})
@@ -345,7 +356,8 @@ def _primitives(v: Any, src: str) -> tuple[PrimitiveSpec, ...]:
             if not isinstance(name, str) or not name.isidentifier():
                 raise SpecError(src, f"{k}.name", f"must be an identifier, got {show(name)}")
             if not isinstance(motion, str) or not motion.strip():
-                raise SpecError(src, f"{k}.motion", f"must be a subgroup expression such as 'R(O, z)*T(z)', got {show(motion)}")
+                raise SpecError(src, f"{k}.motion",
+                                f"must be a subgroup expression such as 'R(O, z)*T(z)', got {show(motion)}")
             err = validate_motion(motion)
             if err:
                 raise SpecError(src, f"{k}.motion", err)
@@ -367,11 +379,14 @@ def _constraints(v: Any, src: str, prim_names: set[str]) -> Constraints:
     if "required_primitives" in d:
         r = d["required_primitives"]
         if not isinstance(r, list) or any(x not in prim_names for x in r):
-            raise SpecError(src, "constraints.required_primitives", f"must list names from primitives ({', '.join(sorted(prim_names)) or 'none given'}), got {show(r)}")
+            raise SpecError(src, "constraints.required_primitives",
+                            f"must list names from primitives ({', '.join(sorted(prim_names)) or 'none given'}), "
+                            f"got {show(r)}")
         kw["required_primitives"] = tuple(r)
     if "allow_reference_singular" in d:
         if not isinstance(d["allow_reference_singular"], bool):
-            raise SpecError(src, "constraints.allow_reference_singular", f"must be true or false, got {show(d['allow_reference_singular'])}")
+            raise SpecError(src, "constraints.allow_reference_singular",
+                            f"must be true or false, got {show(d['allow_reference_singular'])}")
         kw["allow_reference_singular"] = d["allow_reference_singular"]
     return Constraints(**kw)
 
@@ -379,11 +394,14 @@ def _constraints(v: Any, src: str, prim_names: set[str]) -> Constraints:
 def _rank_by(v: Any, src: str) -> tuple[RankKey, ...]:
     vals = list(_DEFAULT_RANK) if v is None else v
     if not isinstance(vals, list) or not vals:
-        raise SpecError(src, "rank_by", f"must be a non-empty list of columns ('-col' for largest first), got {show(v)}")
+        raise SpecError(src, "rank_by",
+                        f"must be a non-empty list of columns ('-col' for largest first), got {show(v)}")
     out = []
     for i, c in enumerate(vals):
         if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS:
-            raise SpecError(src, f"rank_by[{i}]", f"must be a column of {', '.join(SCORE_COLUMNS)} (prefix '-' for largest first), got {show(c)}")
+            raise SpecError(src, f"rank_by[{i}]",
+                            f"must be a column of {', '.join(SCORE_COLUMNS)} (prefix '-' for largest first), "
+                            f"got {show(c)}")
         out.append(RankKey(c.lstrip("-"), c.startswith("-")))
     return tuple(out)
 
@@ -393,7 +411,8 @@ def _objectives(v: Any, src: str) -> tuple[RankKey, ...]:
         return ()
     vals = v if isinstance(v, list) else [v]
     if not vals:
-        raise SpecError(src, "objectives", "must be rank_by or a non-empty list of columns ('-col' to maximise), got []")
+        raise SpecError(src, "objectives",
+                        "must be rank_by or a non-empty list of columns ('-col' to maximise), got []")
     out = []
     for i, c in enumerate(vals):
         if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS:
@@ -431,7 +450,8 @@ def space_from_mapping(data: dict[str, Any], source: str, default_name: str = "s
         for i, p in enumerate(bases):
             for j in range(i):
                 if all(abs(float(a) - float(b)) < GEOM_TOL for a, b in zip(p, bases[j])):
-                    raise SpecError(src, f"fingers[{i}].base", f"must differ from fingers[{j}].base, got {show([str(c) for c in p])}")
+                    raise SpecError(src, f"fingers[{i}].base",
+                                    f"must differ from fingers[{j}].base, got {show([str(c) for c in p])}")
         counts, fixed = (len(bases),), True
         bases_t, opts_t = tuple(bases), tuple(opts)
         palm_ranges, base_angles, base_height = (), (), Fraction(0)
@@ -439,10 +459,13 @@ def space_from_mapping(data: dict[str, Any], source: str, default_name: str = "s
         counts = _counts(fingers, src)
         if "finger" not in data:
             raise SpecError(src, "finger", "is required (the options every finger draws from)")
-        palm = check_keys(data.get("palm", {"bases": {"pattern": "circle", "radius": 30, "count": max(counts)}}), {"bases"}, src, "palm", {"bases"})
+        palm = check_keys(data.get("palm", {"bases": {"pattern": "circle", "radius": 30, "count": max(counts)}}),
+                          {"bases"}, src, "palm", {"bases"})
         bases_t, palm_ranges, base_angles, base_height = _bases(palm["bases"], src, "palm.bases")
         if max(counts) > len(bases_t):
-            raise SpecError(src, "fingers", f"at most {len(bases_t)} fingers fit the {len(bases_t)} bases of palm.bases, got {max(counts)}")
+            raise SpecError(src, "fingers",
+                            f"at most {len(bases_t)} fingers fit the {len(bases_t)} bases of palm.bases, "
+                            f"got {max(counts)}")
         opts_t = (_finger(data["finger"], src, "finger", allow_base=False),)
         fixed = False
     obj = check_keys(data.get("object", {}), {"reference"}, src, "object")

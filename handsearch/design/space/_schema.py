@@ -1,4 +1,5 @@
-"""The values of a design space: its options (ranges, axis words, finger options, actuation, constraints, ranking keys) and the space itself.
+"""The values of a design space: its options (ranges, axis words, finger options, actuation, constraints, ranking keys)
+and the space itself.
 """
 
 from __future__ import annotations
@@ -9,7 +10,8 @@ from fractions import Fraction
 from handsearch.design.space.library import PrimitiveSpec
 from handsearch.model.spec import ContactType, Num, Vec
 
-__all__ = ["MAX_BASES", "MAX_FINGERS", "MAX_GRID", "MAX_JOINTS", "RELATIONAL_AXES", "SCORE_COLUMNS", "Actuation", "AxisOption", "Constraints", "FingerOptions", "Range", "RankKey", "Space"]
+__all__ = ["MAX_BASES", "MAX_FINGERS", "MAX_GRID", "MAX_JOINTS", "RELATIONAL_AXES", "SCORE_COLUMNS", "Actuation",
+           "AxisOption", "Constraints", "FingerOptions", "Range", "RankKey", "Space"]
 
 
 #: columns a space may rank by or constrain (see results/README.md)

@@ -58,12 +58,14 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from handsearch.algebra import subgroups as sg
+from handsearch.algebra.expr import parse
 from handsearch.core import linalg
-from handsearch.design.space.library import LIBRARY, Primitive, PrimitiveSpec
+from handsearch.design.space.library import LIBRARY, Primitive, PrimitiveSpec, probe_hand
 from handsearch.engine import numeric
 from handsearch.model.spec import HandSpec
 
@@ -74,6 +76,7 @@ __all__ = [
     "PrimitiveSpec",
     "algebra",
     "meets",
+    "primitive_bases",
     "product",
 ]
 
@@ -107,8 +110,6 @@ def product(spec: PrimitiveSpec, hand: HandSpec) -> sg.Product:
     lib = LIBRARY.get(spec.name)
     if lib is not None and lib.motion == spec.motion:
         return _library_product(spec.name, hand.reference)
-    from handsearch.algebra.expr import parse  # written alongside; imported lazily
-
     return parse(spec.motion, hand)
 
 
@@ -116,6 +117,29 @@ def algebra(p: sg.Product) -> np.ndarray:
     """Twists ``(k, 6)`` (palm units, ω then v) spanning the tangent of ``p`` at the identity."""
     blocks = [b for b in p.generators() if len(b)]
     return np.concatenate(blocks) if blocks else np.zeros((0, 6))
+
+
+@lru_cache(maxsize=32)
+def primitive_bases(primitives: tuple[PrimitiveSpec, ...], reference) -> tuple[np.ndarray | None, ...]:
+    """Each primitive's :func:`algebra` for a space's object reference point (``None``
+    where its expression does not parse for the probe hand), read-only: built once per
+    space and shared by the catalog's symmetries, the screen and the finite test.
+
+    >>> specs = tuple(PrimitiveSpec(n, LIBRARY[n].motion) for n in ("twist", "writing"))
+    >>> [b.shape for b in primitive_bases(specs, (0, 0, 60))]
+    [(1, 6), (3, 6)]
+    """
+    probe = probe_hand(reference)
+    out = []
+    for p in primitives:
+        try:
+            b = algebra(product(p, probe))
+        except Exception:  # noqa: BLE001 - unparsable for the probe hand: the caller decides
+            out.append(None)
+            continue
+        b.setflags(write=False)
+        out.append(b)
+    return tuple(out)
 
 
 

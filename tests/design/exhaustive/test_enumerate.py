@@ -38,7 +38,8 @@ def test_quickstart_counts_by_hand(tmp_path):
     df = pd.read_csv(tmp_path / "ranked.csv", keep_default_na=False)
     assert len(df) == 36 and list(df["rank"]) == list(range(1, 37))
     assert {"rank", "key", "object_dof", "controllable_dof", "uncontrollable_dof", "idle_dof", "n_joints",
-            "n_actuators", "primitives_met", "reference_singular", "dexterity", "motion", "motion_verdict"} <= set(df.columns)
+            "n_actuators", "primitives_met", "reference_singular", "dexterity", "motion",
+            "motion_verdict"} <= set(df.columns)
     assert pd.read_parquet(tmp_path / "ranked.parquet").shape == df.shape
 
 
@@ -188,12 +189,14 @@ def test_full_stage_starts_from_the_judge(tmp_path, monkeypatch):
 def test_drawings_are_of_the_final_top(tmp_path, monkeypatch):
     """The pool draws the top once it is final; were it another top, it is drawn again."""
     ref = _run(tmp_path / "ref", top=2, jobs=1, chunk_size=8, report=True)
-    real = ec.Refiner.run
+    real = ec.Refiner.refine
 
-    def wrong_top(self, on_top=None):
-        return real(self, lambda head: on_top(head.iloc[::-1].assign(rank=head["rank"].to_numpy())))
+    def wrong_top(self):  # the refined top in the wrong order: the final ranking restores it
+        ranked = real(self)
+        head = ranked.head(2)
+        return pd.concat([head.iloc[::-1].assign(rank=head["rank"].to_numpy()), ranked.iloc[2:]])
 
-    monkeypatch.setattr(ec.Refiner, "run", wrong_top)
+    monkeypatch.setattr(ec.Refiner, "refine", wrong_top)
     run = _run(tmp_path / "b", top=2, jobs=1, chunk_size=8, report=True)
     assert list(run.table["key"][:2]) == list(ref.table["key"][:2])
     for f in ("rank-0001.png", "rank-0002.png"):

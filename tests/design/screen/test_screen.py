@@ -38,7 +38,8 @@ def test_generic_figures_equal_numeric():
         hand = layouts.build_hand(cat, row)
         F = numeric.figures(hand)
         got = (r.object_dof[b], r.idle_dof[b], r.uncontrollable_dof[b], bool(r.reference_singular[b]))
-        assert got == (F.object_dof, F.idle_dof, F.uncontrollable_dof, F.reference_singular), layouts.layout_key(cat, row)
+        assert got == (F.object_dof, F.idle_dof, F.uncontrollable_dof,
+                       F.reference_singular), layouts.layout_key(cat, row)
 
 
 def test_paper_hands():

@@ -1,11 +1,25 @@
-"""The batch-shared TPE fit draws exactly what optuna's TPE draws with the same seeds."""
+"""The contract of the batch TPE sampler: it draws exactly what optuna's TPE draws with the
+same seeds, on every optuna version ``internals.VERSIONS`` lists (and the pin allows).
 
+Nothing here is skipped: the contract runs :class:`BatchTPESampler` itself (``_batch``
+refuses optuna's plain TPE, which would pass it trivially), and on an optuna the internals
+do not know, ``test_the_installed_optuna_is_a_known_version`` fails and says what to do.
+"""
+
+import logging
 import warnings
 
 import optuna
 import pytest
 
-from handsearch.design.search._optuna.samplers import BatchTPESampler, FitCache, make_sampler
+from handsearch.design.search._optuna import internals
+from handsearch.design.search._optuna.samplers import (
+    BatchTPESampler,
+    FitCache,
+    _warn_unknown,
+    in_run_order,
+    make_sampler,
+)
 from handsearch.errors import HandsearchError
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -43,9 +57,27 @@ def _plain(seed):
         return optuna.samplers.TPESampler(multivariate=True, group=True, seed=seed, constant_liar=False)
 
 
+def _batch(cache=None, lazy=False):
+    """Seed -> the search's batch TPE sampler, built as make_sampler builds it on a known optuna."""
+    def make(seed):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            return BatchTPESampler(multivariate=True, group=True, seed=seed, constant_liar=False,
+                                   cache=FitCache() if cache is None else cache, lazy=lazy,
+                                   order=in_run_order)
+    return make
+
+
+def test_the_installed_optuna_is_a_known_version():
+    assert internals.known(), (
+        f"optuna {optuna.__version__} is not in internals.VERSIONS {internals.VERSIONS}: the search falls back "
+        "to plain TPE on it. If the other tests of this file pass on it, add it there and widen the pin")
+    assert type(make_sampler("tpe", 0, FitCache())) is BatchTPESampler
+
+
 def test_shared_fit_draws_what_optuna_draws():
     cache = FitCache()
-    assert _run(lambda s: make_sampler("tpe", s, cache, lazy=False)) == _run(_plain)
+    assert _run(_batch(cache)) == _run(_plain)
     assert cache.reused > 0  # the later asks of a batch reused its first ask's fit
 
 
@@ -62,23 +94,22 @@ def _run_two_objectives(make):
 
 
 def test_shared_fit_without_constraints_and_with_two_objectives():
-    assert _run(lambda s: make_sampler("tpe", s, FitCache(), lazy=False), constraint=False) == \
-        _run(_plain, constraint=False)
-    assert _run_two_objectives(lambda s: make_sampler("tpe", s, FitCache(), lazy=False)) == \
-        _run_two_objectives(_plain)
+    assert _run(_batch(), constraint=False) == _run(_plain, constraint=False)
+    assert _run_two_objectives(_batch()) == _run_two_objectives(_plain)
 
 
 def test_lazy_draws_are_reproducible_and_read_only_the_groups_used():
-    first = _run(lambda s: make_sampler("tpe", s, FitCache()))
-    assert first == _run(lambda s: make_sampler("tpe", s, FitCache()))
+    first = _run(_batch(lazy=True))
+    assert first == _run(_batch(lazy=True))
+    assert first != _run(_plain)  # lazy draws are not optuna's eager ones
     study = optuna.create_study(direction="maximize")
     for i in range(20):
-        study.sampler = make_sampler("tpe", i, FitCache())
+        study.sampler = _batch(lazy=True)(i)
         t = study.ask()
         study.tell(t, _conditional(t))
     t = study.ask()
     v = _conditional(t)  # reads one chain's axis group of the three
-    rel = t._relative_params
+    rel = t.relative_params
     assert 0 < rel.drawn < len(rel._groups) and all(k in t.params for k in dict.keys(rel))
     study.tell(t, v)
 
@@ -88,3 +119,17 @@ def test_constant_liar_is_refused_and_unknown_samplers_named():
         BatchTPESampler(constant_liar=True)
     with pytest.raises(HandsearchError, match="unknown sampler 'cmaes'"):
         make_sampler("cmaes", 0)
+
+
+def test_an_unknown_optuna_gets_plain_tpe_and_one_warning(monkeypatch, caplog):
+    monkeypatch.setattr(optuna, "__version__", "9.1.0")
+    _warn_unknown.cache_clear()
+    with caplog.at_level(logging.WARNING, logger="handsearch"):
+        samplers = [make_sampler("tpe", s, FitCache()) for s in range(3)]
+        assert _run(lambda s: make_sampler("tpe", s, FitCache())) == _run(_plain)  # same seeds, same draws
+    _warn_unknown.cache_clear()
+    assert all(type(s) is optuna.samplers.TPESampler for s in samplers)
+    assert not internals.known() and internals.known(internals.VERSIONS[-1])
+    lines = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
+    assert len(lines) == 1 and "\n" not in lines[0], lines
+    assert "optuna 9.1.0" in lines[0] and "results stay correct" in lines[0] and "slower" in lines[0]

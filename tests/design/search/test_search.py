@@ -264,13 +264,16 @@ def test_two_workers_on_postgres_and_a_killed_worker_is_retried(postgres, tmp_pa
             study = optuna.load_study(study_name="night1", storage=storage)
         except KeyError:  # the study is not created yet
             continue
-        if any(t.state == optuna.trial.TrialState.RUNNING for t in study.trials):
+        # killed once a trial in flight holds its heartbeat and worker name (one asked a few
+        # milliseconds ago has neither yet: its slot is drawn afresh, not retried)
+        if any(t.state == optuna.trial.TrialState.RUNNING and "hs:worker" in t.system_attrs for t in study.trials):
             break
     a.send_signal(signal.SIGKILL)
     a.wait()
     assert study is not None, "worker A never created the study"
     killed = {t.number for t in study.trials if t.state == optuna.trial.TrialState.RUNNING}
-    drawn = {t.number for t in study.trials if t.state == optuna.trial.TrialState.RUNNING and t.user_attrs.get(DRAWN_ATTR)}
+    drawn = {t.number for t in study.trials
+             if t.state == optuna.trial.TrialState.RUNNING and t.user_attrs.get(DRAWN_ATTR)}
     assert killed
     ps = [_proc(args), _proc(args)]
     for p in ps:
@@ -368,6 +371,7 @@ def test_objectives_parse_and_drive_the_directions(tmp_path):
     row = {"primitives_met": 2, "n_actuators": 5}
     assert objective_values(sp, row) == [2.0, 5.0]
     sp1 = loads(CONT, search=True)  # default: one score from rank_by, best rank = best score
-    a = dict.fromkeys(["primitives_met", "controllable_dof", "uncontrollable_dof", "n_actuators", "n_joints", "dexterity"], 0)
+    a = dict.fromkeys(["primitives_met", "controllable_dof", "uncontrollable_dof", "n_actuators", "n_joints",
+                       "dexterity"], 0)
     b = dict(a, primitives_met=1, n_actuators=30)
     assert objective_values(sp1, b)[0] > objective_values(sp1, a)[0]

@@ -1,9 +1,11 @@
 """Where a search's study lives: the journal file of the run folder, or a shared RDB server.
 
-* **Journal** (the default, ``OUT/study.log``): an optuna journal file.  It has no heartbeats,
-  so each worker holds an exclusive lock on ``OUT/workers/<id>.lock`` while it runs; a trial
-  left ``RUNNING`` by a worker whose lock is free (the worker was killed) is *stale*: it is
-  marked failed and its parameters are queued again (:func:`recover_stale`).
+* **Journal** (the default, ``OUT/study.log``): an optuna journal file, read and written by
+  our own backend (:mod:`~handsearch.design.search._optuna.journal`: its ``flock`` lock
+  ``OUT/study.log.flock`` and when it syncs to disk).  It has no heartbeats, so each worker
+  holds an exclusive lock on ``OUT/workers/<id>.lock`` while it runs; a trial left
+  ``RUNNING`` by a worker whose lock is free (the worker was killed) is *stale*: it is marked
+  failed and its parameters are queued again (:func:`recover_stale`).
 * **RDB** (``--storage postgresql+psycopg2://USER@HOST/DB``): optuna's RDB storage with
   heartbeats; trials whose heartbeat stopped are failed and retried by optuna's
   :class:`~optuna.storages.RetryHeartbeatStaleTrialCallback`.
@@ -36,9 +38,12 @@ from pathlib import Path
 import optuna
 from optuna.trial import TrialState
 
+from handsearch.design.search._optuna.internals import study_storage, trial_id
+from handsearch.design.search._optuna.journal import JournalFile
 from handsearch.errors import HandsearchError
 
-__all__ = ["DRAWN_ATTR", "LOCAL_ATTR", "REDRAWN_ATTR", "RETRY_ATTR", "SLOT_ATTR", "WORKER_ATTR", "FlockLock", "Heartbeat", "Store", "TellDurableBackend", "mask_url", "open_storage", "recover_stale"]
+__all__ = ["DRAWN_ATTR", "LOCAL_ATTR", "REDRAWN_ATTR", "RETRY_ATTR", "SLOT_ATTR", "WORKER_ATTR", "Heartbeat", "Store",
+           "mask_url", "open_storage", "recover_stale"]
 
 log = logging.getLogger(__name__)
 WORKER_ATTR = "hs:worker"  #: trial system attribute: the id of the worker that asked it
@@ -78,60 +83,6 @@ class Store:
             engine.dispose()
 
 
-try:  # the lock interface of optuna's journal file backend
-    from optuna.storages.journal._file import BaseJournalFileLock as _LockBase
-except ImportError:  # pragma: no cover - duck typing is enough
-    _LockBase = object
-
-
-class FlockLock(_LockBase):
-    """Journal lock held with ``flock``: the kernel releases it when its holder dies, so a
-    SIGKILLed worker never leaves a stale lock behind (optuna's file locks do)."""
-
-    def __init__(self, path: str) -> None:
-        self._path = path + ".flock"
-        self._f = None
-
-    def acquire(self) -> bool:
-        self._f = open(self._path, "a")  # noqa: SIM115 - closed in release
-        fcntl.flock(self._f, fcntl.LOCK_EX)
-        return True
-
-    def release(self) -> None:
-        if self._f is not None:
-            fcntl.flock(self._f, fcntl.LOCK_UN)
-            self._f.close()
-            self._f = None
-
-
-class TellDurableBackend(optuna.storages.journal.JournalFileBackend):
-    """Optuna's journal file, synced to disk when a trial or the study changes state.
-
-    Optuna syncs (``fsync``) after every record: about 18 per trial here (each parameter and
-    attribute), 40 % of the time spent asking on ``two_finger``.  This backend writes and
-    flushes every record the same way -- a killed worker loses nothing, the records are in
-    the kernel -- and syncs when a record finishes a trial (or creates or configures the
-    study), so a power cut can only lose the attributes of trials still running, which a
-    resume draws again.
-    """
-
-    _SYNC = frozenset({0, 2, 3, 6, 10})  # create study, study attrs, trial state, discard trials
-
-    def append_logs(self, logs: list[dict]) -> None:
-        import json
-        import os
-
-        from optuna.storages.journal._file import get_lock_file
-
-        with get_lock_file(self._lock):
-            text = "\n".join(json.dumps(log, separators=(",", ":")) for log in logs) + "\n"
-            with open(self._file_path, "ab") as f:
-                f.write(text.encode("utf-8"))
-                f.flush()
-                if any(log.get("op_code") in self._SYNC for log in logs):
-                    os.fsync(f.fileno())
-
-
 def mask_url(url: str) -> str:
     """The URL with its user and password replaced by ``***`` (paths unchanged)."""
     return re.sub(r"^([A-Za-z][\w+.-]*://)[^/@]*@", r"\1***@", str(url))
@@ -159,8 +110,7 @@ def open_storage(url: str | None, out: Path, heartbeat: int = 30) -> Store:
                                   f"or a journal file ending .log, got {mask_url(url)!r}")
         path.parent.mkdir(parents=True, exist_ok=True)
         try:
-            backend = TellDurableBackend(str(path), lock_obj=FlockLock(str(path)))
-            storage = optuna.storages.JournalStorage(backend)
+            storage = optuna.storages.JournalStorage(JournalFile(path))
         except Exception as exc:  # noqa: BLE001 - a broken journal is a user-facing error
             raise HandsearchError(f"{path}: cannot open the journal storage: {str(exc).splitlines()[0]}") from None
         st = Store(storage, str(path), path)
@@ -251,8 +201,8 @@ def recover_stale(study: optuna.Study, st: Store) -> int:
             continue
         try:
             if not t.user_attrs.get(DRAWN_ATTR):  # its slot is drawn afresh: it holds no place
-                study._storage.set_trial_user_attr(t._trial_id, REDRAWN_ATTR, True)
-            if not study._storage.set_trial_state_values(t._trial_id, state=TrialState.FAIL):
+                study_storage(study).set_trial_user_attr(trial_id(t), REDRAWN_ATTR, True)
+            if not study_storage(study).set_trial_state_values(trial_id(t), state=TrialState.FAIL):
                 continue
         except optuna.exceptions.UpdateFinishedTrialError:
             continue

@@ -1,9 +1,9 @@
-"""The search-quality benches run end to end on a small space and refuse bad input cleanly."""
+"""The search-quality bench runs end to end on a small space and refuses bad input cleanly."""
 
 import pandas as pd
 
+from handsearch.bench.search_quality import bench_search, metrics
 from handsearch.cli import main
-from handsearch.cli.bench_search import bench_search, metrics
 from handsearch.design.exhaustive import enumerate_space
 
 QS = "search_spaces/quickstart.yaml"
@@ -33,3 +33,5 @@ def test_bench_commands_refuse_bad_input(tmp_path, capsys):
     assert len(err) == 1 and "none.csv" in err[0] and "Traceback" not in err[0]
     assert main(["bench-front", "--samples", "0"]) == 2
     assert "--samples" in capsys.readouterr().err
+    assert main(["bench-search", QS, "--sampler", "nope"]) == 2
+    assert "unknown sampler 'nope'" in capsys.readouterr().err
