@@ -170,7 +170,7 @@ def search(
     >>> import tempfile
     >>> res = search("search_spaces/quickstart.yaml", trials=8, seed=1, out=tempfile.mkdtemp(), report=False)
     >>> len(res.study.trials), list(res.table.columns[:2])
-    (8, ['rank', 'key'])
+    (8, ['rank', 'place'])
     """
     from handsearch.design.search import search as _search
 

@@ -1,7 +1,8 @@
 """Exceptions of handsearch.
 
 Every error a user can cause is a :class:`HandsearchError`; the CLI prints its
-message on one line and exits with code 2.  Spec errors name the file and the
+message on one line and exits with its :attr:`~HandsearchError.exit_code` (2; 3 for a
+study storage that stayed unreachable, :class:`StorageUnavailable`).  Spec errors name the file and the
 key path of the offending value, and state the rule that was broken.
 
 Examples
@@ -22,6 +23,7 @@ __all__ = [
     "NumericError",
     "OutputError",
     "SpecError",
+    "StorageUnavailable",
     "one_line",
 ]
 
@@ -39,6 +41,8 @@ def one_line(text: str) -> str:
 
 class HandsearchError(Exception):
     """Base class of every error handsearch raises on purpose."""
+
+    exit_code = 2  #: the command line's exit code for it
 
 
 class SpecError(HandsearchError, ValueError):
@@ -86,3 +90,11 @@ class OutputError(HandsearchError, OSError):
 
 class LayoutTimeout(HandsearchError, TimeoutError):
     """One layout's analysis ran past its time limit (``enumerate --layout-timeout``)."""
+
+
+class StorageUnavailable(HandsearchError, ConnectionError):
+    """The study storage (a database server) stayed unreachable past ``--storage-retry``:
+    the worker stops without a half-told trial (exit code 3: run it again once the server
+    is back, and the study continues)."""
+
+    exit_code = 3

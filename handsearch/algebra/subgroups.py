@@ -236,9 +236,24 @@ def T3() -> Subgroup:
     return Subgroup(Kind.T3)
 
 
+def _unit_direction(axis) -> tuple:
+    """The canonical direction (first non-zero component positive); a float one of unit length.
+
+    Exact directions keep their small integers (exact tests ignore size).  A float one is
+    scaled to length 1: the tolerances are relative to the operands' size, and a direction
+    whose first non-zero component is tiny (``(0, 1e-8, -1)``) would otherwise become
+    ``(0, 1, -1e8)`` and make every tolerance 1e8 times too loose.
+    """
+    u = geom.canonical_direction(geom.vec(axis))
+    if any(isinstance(x, float) for x in u):
+        n = float(np.sqrt(sum(float(x) ** 2 for x in u)))
+        u = tuple(float(x) / n for x in u)
+    return u
+
+
 def _line(kind, point, axis, pitch=None, point_label=None, axis_label=None) -> Subgroup:
     p = geom.vec(point)
-    u = geom.canonical_direction(geom.vec(axis))
+    u = _unit_direction(axis)
     return Subgroup(kind, geom.foot_on_line(p, u), u, pitch, p, point_label, axis_label)
 
 
@@ -261,7 +276,7 @@ def C(point, axis, point_label=None, axis_label=None) -> Subgroup:
 
 
 def _dir(kind, axis, pitch=None, axis_label=None) -> Subgroup:
-    return Subgroup(kind, None, geom.canonical_direction(geom.vec(axis)), pitch, None, None, axis_label)
+    return Subgroup(kind, None, _unit_direction(axis), pitch, None, None, axis_label)
 
 
 def T(axis, axis_label=None) -> Subgroup:

@@ -22,6 +22,13 @@ of those move finitely there:
 (['A1', 'B1', 'A2'], '{R(C1, c1c2)}', 'finite')
 >>> sum(d["finite"] for d in rep.reference_not_rigid)
 4
+
+Every subset in one list, generic and reference figures side by side (``actuators`` prints it
+as its table):
+
+>>> s = rep.subsets()[0]
+>>> s["joints"], s["uncontrollable_dof"], s["reference_dof"], s["reference_finite"]
+(['A1', 'B1', 'A2'], 0, 1, True)
 """
 
 from __future__ import annotations
@@ -53,6 +60,31 @@ class ActuatorReport:
     #: subsets that leave motion at the reference pose (first order), each with ``finite``
     #: (does that motion extend to finite displacements?) and its ``verdict``
     reference_not_rigid: tuple[dict, ...] = ()
+    #: the actuators the subsets are drawn from, in the hand's order
+    actuators: tuple[str, ...] = ()
+
+    def subsets(self) -> list[dict]:
+        """Every subset, in the order of ``itertools.combinations(actuators, size)``, with
+        its generic figures (``uncontrollable_dof``, ``motion``, ``description``: ``{I}`` when
+        rigid) and those at the reference pose (``reference_dof``, ``reference_motion``,
+        ``reference_description``, and ``reference_finite``, ``reference_verdict``: ``None``
+        when rigid there)."""
+        generic = {tuple(d["joints"]): d for d in self.not_rigid}
+        at_ref = {tuple(d["joints"]): d for d in self.reference_not_rigid}
+        rigid = {"uncontrollable_dof": 0, "motion": "{I}", "description": "no motion (rigid)"}
+        out = []
+        for subset in itertools.combinations(self.actuators, self.size):
+            g, r = generic.get(subset, rigid), at_ref.get(subset)
+            out.append({
+                "joints": list(subset),
+                "uncontrollable_dof": g["uncontrollable_dof"], "motion": g["motion"], "description": g["description"],
+                "reference_dof": r["uncontrollable_dof"] if r else 0,
+                "reference_motion": r["motion"] if r else rigid["motion"],
+                "reference_description": r["description"] if r else rigid["description"],
+                "reference_finite": r["finite"] if r else None,
+                "reference_verdict": r["verdict"] if r else None,
+            })
+        return out
 
     def to_dict(self) -> dict:
         return {
@@ -62,6 +94,8 @@ class ActuatorReport:
             "rigid": [list(r) for r in self.rigid],
             "not_rigid": [dict(d) for d in self.not_rigid],
             "reference_not_rigid": [dict(d) for d in self.reference_not_rigid],
+            "actuators": list(self.actuators),
+            "subsets": self.subsets(),
         }
 
 
@@ -127,5 +161,5 @@ def actuator_sets(hand: HandSpec, size: int, seed: int = 0, samples: int = 5) ->
             }
         )
     return ActuatorReport(
-        hand.name, size, math.comb(len(joints), size), tuple(rigid), tuple(not_rigid), tuple(at_ref)
+        hand.name, size, math.comb(len(joints), size), tuple(rigid), tuple(not_rigid), tuple(at_ref), tuple(joints)
     )

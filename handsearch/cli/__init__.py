@@ -24,7 +24,19 @@ import sys
 from handsearch import __version__
 from handsearch.cli.runner import run_guarded
 
-__all__ = ["build_parser", "main"]
+__all__ = ["EXAMPLES", "build_parser", "main"]
+
+EXAMPLES = """\
+examples:
+  handsearch analyze search_spaces/hands/2F-2RR.yaml --derivation
+  handsearch actuators search_spaces/hands/3F-3RR.yaml --size 3
+  handsearch enumerate search_spaces/quickstart.yaml --out results/quickstart
+  handsearch search search_spaces/three_finger_continuous.yaml --timeout 30m --jobs 4
+
+output: the data (summaries, tables, JSON) on stdout; progress, notices, errors and a
+'wrote PATH' line for every file written on stderr. Tables fit the terminal (--wide:
+whole). 'handsearch COMMAND --help' lists a command's options.
+"""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -36,8 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = argparse.ArgumentParser(
         prog="handsearch",
-        description="What can an object held in a robot hand's fingertips do? "
+        description="What can an object held in a robot hand's fingertips do?\n"
         "Hervé-group analysis of hands and a design-space search.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"handsearch {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")

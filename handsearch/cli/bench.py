@@ -96,7 +96,12 @@ def _arguments(p: argparse.ArgumentParser) -> None:
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser("bench", help="speed figures (screen, Pinocchio, enumerate, memory) with baselines")
+    p = subparsers.add_parser(
+        "bench", help="speed figures (screen, Pinocchio, enumerate, memory) with baselines",
+        description="Measure the speed figures -- the screen's rates per core, the per-layout Pinocchio baseline, "
+        "enumerate's wall times with 1 and 2 workers, peak memory -- beside their baselines and targets, and "
+        "check that the screen agrees with the judge and with Pinocchio (exit 1 when not). With SPACE: only "
+        "that space's screen rate.")
     _arguments(p)
     p.set_defaults(func=run)
     return p

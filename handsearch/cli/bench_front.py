@@ -11,6 +11,7 @@ import argparse
 import sys
 
 from handsearch.bench.front import bench_front
+from handsearch.cli._text import terminal_width, wrote
 from handsearch.errors import HandsearchError
 
 __all__ = ["add_parser", "main", "run"]
@@ -18,17 +19,22 @@ __all__ = ["add_parser", "main", "run"]
 
 def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--continuous", default="search_spaces/three_finger_continuous.yaml",
-                   help="space the search runs on (it needs objectives)")
-    p.add_argument("--discrete", default="search_spaces/three_finger.yaml", help="space enumerate samples")
+                   help="space the search runs on (it needs objectives; default %(default)s)")
+    p.add_argument("--discrete", default="search_spaces/three_finger.yaml",
+                   help="space enumerate samples (default %(default)s)")
     p.add_argument("--samples", type=int, default=2000, help="random layouts enumerate screens (default 2000)")
     p.add_argument("--seeds", type=int, default=1, help="seeds (default 1)")
     p.add_argument("--first-seed", type=int, default=0, help="first seed (default 0)")
     p.add_argument("--jobs", type=int, default=1, help="worker processes of both runs (default 1)")
-    p.add_argument("--csv", default=None, help="also write the table here")
+    p.add_argument("--csv", default=None, metavar="FILE", help="also write the per-seed table to this CSV file")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser("bench-front", help="search's Pareto front against a random sample's, same wall time")
+    p = subparsers.add_parser(
+        "bench-front", help="search's Pareto front against a random sample's, same wall time",
+        description="For each seed, enumerate screens a seeded random sample of the discrete space, then search "
+        "runs on the continuous space for the same wall time; prints both fronts' hypervolumes and how much of "
+        "the sample's front the search's dominates, over all feasible rows and over judged rows only.")
     _arguments(p)
     p.set_defaults(func=run)
     return p
@@ -42,7 +48,8 @@ def run(args) -> int:
     df = bench_front(args.continuous, args.discrete, args.samples, args.seeds, args.first_seed, args.jobs)
     if args.csv:
         df.to_csv(args.csv, index=False)
-    with pd.option_context("display.width", 200, "display.max_columns", 30):
+        wrote(args.csv, "the per-seed table")
+    with pd.option_context("display.width", terminal_width(), "display.max_columns", 30):
         print(df.to_string(index=False))
     for tag, what in (("", "all feasible rows"), ("judged_", "judged rows only")):
         r = df[f"{tag}hv_ratio"]

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from handsearch.bench.search_quality import bench_search
+from handsearch.cli._text import terminal_width, wrote
 from handsearch.errors import HandsearchError
 
 if TYPE_CHECKING:  # pragma: no cover - types only
@@ -50,23 +51,30 @@ def _summary(df: pd.DataFrame, evals: int) -> list[str]:
 
 
 def _arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("space", nargs="?", default="search_spaces/two_finger.yaml", help="design-space file")
+    p.add_argument("space", nargs="?", default="search_spaces/two_finger.yaml",
+                   help="design-space file (default %(default)s)")
     p.add_argument("--truth", default="results/two_finger/ranked.csv",
-                   help="ranked.csv of `handsearch enumerate SPACE` (the ground truth)")
+                   help="ranked.csv of `handsearch enumerate SPACE`, the ground truth (default %(default)s)")
     p.add_argument("--sampler", action="append", default=None, help="sampler(s) to measure (default tpe)")
     p.add_argument("--seeds", type=int, default=5, help="seeds per sampler (default 5)")
     p.add_argument("--first-seed", type=int, default=0, help="first seed (default 0)")
     p.add_argument("--evals", type=int, default=3000, help="distinct evaluations per run (default 3000)")
     p.add_argument("--jobs", type=int, default=1, help="runs in parallel (default 1)")
-    p.add_argument("--csv", default=None, help="also write the per-run table here")
-    p.add_argument("--no-judge", action="store_true", help="screen figures only (the sampler alone; see above)")
+    p.add_argument("--csv", default=None, metavar="FILE", help="also write the per-run table to this CSV file")
+    p.add_argument("--no-judge", action="store_true",
+                   help="search on the screen's figures alone, no judge: measures the sampler by itself (fast; "
+                        "the screen's plateau of first-order look-alikes then hides the true top)")
     p.add_argument("--local", dest="local", action="store_true", default=None,
                    help="local moves around the best layouts (the search's default with tpe)")
     p.add_argument("--no-local", dest="local", action="store_false", help="the sampler alone")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser("bench-search", help="search quality against an exhaustive ranking")
+    p = subparsers.add_parser(
+        "bench-search", help="search quality against an exhaustive ranking",
+        description="Run the guided search with each sampler and seed until EVALS distinct layouts are evaluated, "
+        "and measure against an exhaustive ranking (--truth) how soon it finds the true rank 1 and the true top "
+        "20, beside a uniform sampler; prints the per-run table and a summary per sampler.")
     _arguments(p)
     p.set_defaults(func=run)
     return p
@@ -87,7 +95,8 @@ def run(args) -> int:
                       first_seed=args.first_seed, judge=not args.no_judge, local=args.local)
     if args.csv:
         df.to_csv(args.csv, index=False)
-    with pd.option_context("display.width", 200, "display.max_columns", 30):
+        wrote(args.csv, "the per-run table")
+    with pd.option_context("display.width", terminal_width(), "display.max_columns", 30):
         print(df.to_string(index=False))
     for line in _summary(df, args.evals):
         print(line)

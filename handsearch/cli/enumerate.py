@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from handsearch.cli._text import result_table, wrote
 from handsearch.design import defaults
 from handsearch.errors import HandsearchError
 
@@ -38,6 +39,8 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
                    help="stop refining and analysing the top after S seconds (default: no limit)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--wide", action="store_true",
+                   help="print the table whole (full column names and keys) instead of fitting the terminal")
     p.add_argument("--layout-timeout", type=float, default=defaults.LAYOUT_TIMEOUT, metavar="S",
                    help="time limit of one layout's judge or full analysis, seconds (0: none; default 600); "
                    "a layout past it, or whose analysis fails, is recorded as failed and the run goes on")
@@ -69,14 +72,16 @@ def run(args) -> int:
     print(f"refined: {c['finite_tested']} rows through the batched finite test ({c['finite_refuted']} overrated, "
           f"{t['finite_s']:.1f} s), {c['judged']} judged ({t['judge_s']:.1f} s), "
           f"top {c['top_full']} analysed in full ({t['full_s']:.1f} s)"
-          + (f", {c['failed']} layout(s) failed (see manifest.json)" if c.get("failed") else ""))
+          + (f", {c['failed']} layout(s) failed ("
+             + (f"{c['screen_failed']} in the screen; " if c.get("screen_failed") else "")
+             + "see manifest.json)" if c.get("failed") else ""))
     if res.warning:
         print(f"WARNING: {res.warning}")
     cols = ["rank", "key", "verified", "object_dof", "controllable_dof", "uncontrollable_dof", "n_actuators",
             "primitives_met", "motion"]
-    if len(res.table):
-        print(res.table[cols].head(5).to_string(index=False))
-    print(f"wrote {res.out}/ranked.csv, ranked.parquet, ranked.md, report.html, manifest.json, hands/")
+    for line in result_table(res.table, cols, wide=args.wide):
+        print(line)
+    wrote(f"{res.out}/", "ranked.csv, ranked.parquet, ranked.md, report.html, manifest.json, hands/, figures/")
     return 0
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from handsearch.cli._text import Column, table, terminal_width, wrap, wrap_all, wrote
 from handsearch.errors import HandsearchError
 
 __all__ = ["add_parsers", "cmd_actuators", "cmd_analyze", "cmd_check"]
@@ -74,12 +75,13 @@ def cmd_analyze(args) -> int:
         from handsearch.report.graph import draw_graph
 
         draw_graph(res, args.graph)
+        wrote(args.graph, "the graph of kinematic constraints")
     if args.json:
         print(json.dumps(res.to_dict(), indent=2, ensure_ascii=False))
     elif args.derivation and args.format != "text":
         print(_derivation_text(res, args.format))
-    else:
-        print(_analyze_text(res, args.derivation, args.format))
+    else:  # wrapped at the terminal's width, under a hanging indent
+        print(wrap_all(_analyze_text(res, args.derivation, args.format)))
     if args.graph and res.graph is None:  # coupled hands: the reduction (and its graph) did not run
         raise HandsearchError(f"{args.hand}: --graph: no graph of kinematic constraints to draw "
                               "(the symbolic reduction did not run; see the notes)")
@@ -98,19 +100,42 @@ def cmd_actuators(args) -> int:
     if args.json:
         print(json.dumps(rep.to_dict(), indent=2, ensure_ascii=False))
         return 0
-    print(f"{rep.hand}: {rep.total} subsets of {rep.size} actuators from {', '.join(hand.actuable)}")
-    print(f"  rigid when locked ({len(rep.rigid)}):")
-    for r in rep.rigid:
-        print(f"    {', '.join(r)}")
-    print(f"  not rigid ({len(rep.not_rigid)}):")
-    for d in rep.not_rigid:
-        extra = f": {d['description']}" if d["description"] and d["description"] != d["motion"] else ""
-        print(f"    {', '.join(d['joints'])}  ->  {d['uncontrollable_dof']} DOF left, {d['motion']}{extra}")
-    print(f"  not rigid at the reference pose ({len(rep.reference_not_rigid)}):")
-    for d in rep.reference_not_rigid:
-        how = "finite motion" if d["finite"] else "first order only: it does not extend to finite motion"
-        print(f"    {', '.join(d['joints'])}  ->  {d['uncontrollable_dof']} DOF left, {d['motion']} ({how})")
+    for line in _actuators_text(rep):
+        print(line)
     return 0
+
+
+def _actuators_text(rep, width: int | None = None) -> list[str]:
+    """One table: each subset, rigid or not at generic configurations and at the reference
+    pose, and the motion it leaves."""
+    width = terminal_width() if width is None else width
+    subsets = rep.subsets()
+    rigid = sum(d["uncontrollable_dof"] == 0 for d in subsets)
+    at_ref = [d for d in subsets if d["reference_dof"]]
+    head = (f"{rep.hand}: the {rep.total} subset{'s' if rep.total != 1 else ''} of {rep.size} of its actuators "
+            f"{', '.join(rep.actuators) or '(none)'}; rigid when locked: {rigid} (generic), "
+            f"{len(subsets) - len(at_ref)} at the reference pose")
+    rows = []
+    for d in subsets:
+        if d["uncontrollable_dof"]:
+            left = d["motion"] + (f": {d['description']}" if d["description"] and d["description"] != d["motion"]
+                                  else "")
+            if d["reference_dof"] and d["reference_motion"] != d["motion"]:
+                left += f"; at the reference pose {d['reference_motion']}"
+        elif d["reference_dof"]:
+            left = f"{d['reference_motion']} (at the reference pose)"
+        else:
+            left = "-"
+        ref = ("rigid" if not d["reference_dof"] else
+               f"{d['reference_dof']} DOF, " + ("finite" if d["reference_finite"] else "first order"))
+        rows.append({"subset": ", ".join(d["joints"]) or "(none)",
+                     "generic": f"{d['uncontrollable_dof']} DOF" if d["uncontrollable_dof"] else "rigid",
+                     "at the reference": ref, "motion left": left})
+    cols = [Column("subset", "<", fit="wrap", min=12), Column("generic", "<"), Column("at the reference", "<"),
+            Column("motion left", "<", fit="wrap", min=20)]
+    return [*wrap(head, width), *table(rows, cols, width, sep="  "),
+            *wrap("generic: at configurations near the reference pose (the figures analyze gives); at the reference: "
+                  "at the pose itself, to first order (finite: that motion extends to finite displacements)", width)]
 
 
 # ----------------------------------------------------------------------------- check
@@ -156,30 +181,48 @@ def add_parsers(sub) -> None:
     """Register ``analyze``, ``actuators`` and ``check`` on an argparse sub-parsers object."""
     from handsearch.cli.urdf import add_source_options as urdf_options
 
-    a = sub.add_parser("analyze", help="object DOF, motion, uncontrollable motion of a hand file")
-    a.add_argument("hand", help="hand file (.yaml or .toml)")
-    a.add_argument("--json", action="store_true", help="machine-readable output")
+    hand_help = "hand file (.yaml or .toml), or a robot file (.urdf; .xml for MJCF) with --palm and --tip"
+    seed_help = "seed of the generic-configuration samples (default 0)"
+    a = sub.add_parser(
+        "analyze", help="object DOF, motion, uncontrollable motion of a hand file",
+        description="Analyse a hand holding an object in its fingertips: the object's DOF, its motion as a product "
+        "of Hervé subgroups (with the numeric check's verdict), the actuated joints and the uncontrollable "
+        "motion left when they are locked. The figures are generic (configurations near the reference pose); "
+        "a singular reference pose is said so.")
+    a.add_argument("hand", help=hand_help)
+    a.add_argument("--json", action="store_true", help="print the analysis as one JSON object")
     a.add_argument("--derivation", action="store_true", help="print the reduction step by step")
-    a.add_argument("--format", choices=("text", "md", "latex"), default="text", help="derivation format")
+    a.add_argument("--format", choices=("text", "md", "latex"), default="text",
+                   help="format of the derivation (default text)")
     a.add_argument("--graph", metavar="PNG", help="draw the graph of kinematic constraints to a PNG")
-    a.add_argument("--seed", type=int, default=0, help="seed of the generic-configuration samples")
+    a.add_argument("--seed", type=int, default=0, help=seed_help)
     a.add_argument("--samples", type=int, default=5, help="generic configurations sampled (default 5)")
     urdf_options(a)
     a.set_defaults(func=cmd_analyze)
 
-    b = sub.add_parser("actuators", help="which K-subsets of actuators make the hand rigid when locked")
-    b.add_argument("hand")
+    b = sub.add_parser(
+        "actuators", help="which K-subsets of actuators make the hand rigid when locked",
+        description="Lock every K-subset of the hand's actuators (the 1-DOF joints, each rotation of a U; a "
+        "coupling is one actuator) and print one table: is the locked hand rigid at generic configurations, "
+        "and at the reference pose itself (to first order, and is that motion finite), and what motion is left.")
+    b.add_argument("hand", help=hand_help)
     b.add_argument("--size", type=int, required=True, help="number of actuators locked (K)")
-    b.add_argument("--json", action="store_true")
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--json", action="store_true",
+                   help="print the report as one JSON object (the table's rows under 'subsets')")
+    b.add_argument("--seed", type=int, default=0, help=seed_help)
     urdf_options(b)
     b.set_defaults(func=cmd_actuators)
 
-    c = sub.add_parser("check", help="test a claimed composition of the object's motion")
-    c.add_argument("hand")
-    c.add_argument("--motion", required=True, help="e.g. '{G(y)}·{R(C1, c1c2)}' or 'G(y)*R(C1,c1c2)'")
+    c = sub.add_parser(
+        "check", help="test a claimed composition of the object's motion",
+        description="Test numerically whether the object's motion set near the reference pose (with --locked: "
+        "the uncontrollable motion) equals a claimed product of subgroups: each set inside the other, to first "
+        "order or for finite displacements, with the residuals.")
+    c.add_argument("hand", help=hand_help)
+    c.add_argument("--motion", required=True,
+                   help="the claimed product of subgroups, e.g. '{G(y)}·{R(C1, c1c2)}' or 'G(y)*R(C1,c1c2)'")
     c.add_argument("--locked", action="store_true", help="test the uncontrollable motion (actuated joints locked)")
-    c.add_argument("--json", action="store_true")
-    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--json", action="store_true", help="print the verdict and residuals as one JSON object")
+    c.add_argument("--seed", type=int, default=0, help=seed_help)
     urdf_options(c)
     c.set_defaults(func=cmd_check)

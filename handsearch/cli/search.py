@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from handsearch.cli._text import result_table, wrote
 from handsearch.errors import HandsearchError
 
 __all__ = ["add_parser", "main", "run_report", "run_search"]
@@ -33,6 +34,8 @@ def add_parser(subparsers) -> None:
     r.add_argument("--study", default=None, help="study name (default: the only study in the storage)")
     r.add_argument("--jobs", type=int, default=1, help="worker processes for the full analyses")
     r.add_argument("--top", type=int, default=None, help="layouts analysed in full (default: the search's)")
+    r.add_argument("--wide", action="store_true",
+                   help="print the table whole (full column names and keys) instead of fitting the terminal")
     r.set_defaults(func=run_report)
 
 
@@ -51,6 +54,9 @@ def _search_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--storage", default=None,
                    help="shared study storage: postgresql+psycopg2://USER@HOST/DB, "
                         "or a journal file (default OUT/study.log)")
+    p.add_argument("--storage-retry", default="10m", metavar="DURATION",
+                   help="how long to wait for a database server that goes away mid-run (restart, outage) before "
+                        "stopping with exit code 3; the same command then resumes (default 10m)")
     p.add_argument("--study", default=None, help="study name (default: the space's name)")
     p.add_argument("--out", default=None, help="output folder (default results/<space name>)")
     p.add_argument("--top", type=int, default=None,
@@ -59,6 +65,11 @@ def _search_arguments(p: argparse.ArgumentParser) -> None:
                    help="give half of each batch to neighbours of the best judged layouts (default with tpe)")
     p.add_argument("--no-local", dest="local", action="store_false", help="the sampler alone")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--wide", action="store_true",
+                   help="print the table whole (full column names and keys) instead of fitting the terminal")
+    p.add_argument("--repair", action="store_true",
+                   help="cut a damaged journal (OUT/study.log) off at its last good record, keeping a copy "
+                        "beside it (study.log.torn-<time>), then resume")
     p.add_argument("--batch", type=int, default=BATCH, help=argparse.SUPPRESS)
     p.add_argument("--heartbeat", type=int, default=30, help=argparse.SUPPRESS)
 
@@ -74,22 +85,29 @@ def run_search(args) -> int:
         raise HandsearchError("--batch and --heartbeat must be >= 1")
     res = search(args.space, trials=args.trials, timeout=args.timeout, seed=args.seed, sampler=args.sampler,
                  storage=args.storage, study=args.study, out=args.out, jobs=args.jobs, progress=not args.no_progress,
-                 top=args.top, batch=args.batch, heartbeat=args.heartbeat, local=args.local)
+                 top=args.top, batch=args.batch, heartbeat=args.heartbeat, local=args.local,
+                 repair=args.repair, storage_retry=args.storage_retry)
     c, t = res.counts, res.timings
     print(f"{args.space}: study {res.study.study_name!r} in {res.storage}: {c.get('trials', 0)} trials, "
           f"{c.get('distinct', 0)} distinct layouts ({c.get('repeats', 0)} repeats), {c.get('feasible', 0)} feasible, "
           f"{c.get('pareto', 0)} on the Pareto front; top {c.get('full', 0)} analysed in full "
           f"({t['search_s']:.1f} s searching, {t['outputs_s']:.1f} s outputs)")
-    _print_table(res.table)
-    print(f"wrote {res.out}/ranked.csv, ranked.parquet, ranked.md, report.html, pareto.png, convergence.png, hands/")
+    _print_table(res.table, args.wide)
+    wrote(f"{res.out}/", _OUTPUTS)
     if args.storage is None:
-        print(f"browse the study offline: optuna-dashboard {res.out}/study.log   (pip install optuna-dashboard)")
+        print(f"browse the study offline: optuna-dashboard {res.out}/study.log   (pip install optuna-dashboard)",
+              file=sys.stderr)
     return 0
 
 
-def _print_table(df) -> None:
-    if len(df):
-        print(df[[c for c in SHOW if c in df.columns]].head(5).to_string(index=False))
+#: what search and report write into the run folder (named on stderr)
+_OUTPUTS = ("ranked.csv, ranked.parquet, ranked.md, report.html, pareto.png, convergence.png, manifest.json, "
+            "hands/, figures/")
+
+
+def _print_table(df, wide: bool = False) -> None:
+    for line in result_table(df, SHOW, wide=wide):
+        print(line)
 
 
 def run_report(args) -> int:
@@ -98,7 +116,8 @@ def run_report(args) -> int:
     table, counts, out = rebuild(args.run, storage=args.storage, study=args.study, jobs=args.jobs, top=args.top)
     print(f"{out}: {counts.get('trials', 0)} trials, {counts.get('distinct', 0)} distinct layouts; "
           "rebuilt from the study")
-    _print_table(table)
+    _print_table(table, args.wide)
+    wrote(f"{out}/", _OUTPUTS)
     return 0
 
 

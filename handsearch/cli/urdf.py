@@ -112,6 +112,7 @@ def _command(args) -> str:
 
 
 def cmd_import(args) -> int:
+    from handsearch.cli._text import wrote
     from handsearch.core.files import atomic_write
 
     imp = _import(args, command=_command(args))
@@ -123,13 +124,18 @@ def cmd_import(args) -> int:
         raise HandsearchError(f"-o: the hand file must end in .yaml or .yml, got '{args.output}'")
     atomic_write(out, imp.text)
     h = imp.hand
-    print(f"{out}: {h.name}, {len(h.fingers)} fingers, {len(h.joints)} joints, "
-          f"{len(h.couplings)} couplings, actuated {', '.join(h.actuated)}")
+    wrote(out, f"{h.name}, {len(h.fingers)} fingers, {len(h.joints)} joints, {len(h.couplings)} couplings, "
+          f"actuated {', '.join(h.actuated)}")
     return 0
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("import-urdf", help="write the hand file of a URDF (or MJCF .xml) hand")
+    p = sub.add_parser(
+        "import-urdf", help="write the hand file of a URDF (or MJCF .xml) hand",
+        description="Read a robot description (URDF, or MJCF .xml) through Pinocchio and write the hand file of "
+        "the hand it describes: the chains from the palm link to each fingertip frame, the pose (--q), the "
+        "contacts; mimic joints become couplings. FILE may be DIST:SUFFIX, a file an installed distribution ships "
+        "(e.g. example-robot-data:panda_description/urdf/panda.urdf).")
     p.add_argument("hand", metavar="FILE", help="robot description (.urdf; .xml for MJCF)")
     p.add_argument("-o", "--output", metavar="HAND.yaml", help="hand file to write (default: standard output)")
     add_source_options(p, required=True)

@@ -13,14 +13,37 @@ Examples
 
 from __future__ import annotations
 
+import errno
 import os
+import re
 import secrets
 from collections.abc import Callable
 from pathlib import Path
 
 from handsearch.errors import OutputError
 
-__all__ = ["atomic_parquet", "atomic_savefig", "atomic_write", "ensure_dir"]
+__all__ = ["DISK_FULL_ADVICE", "atomic_parquet", "atomic_savefig", "atomic_write", "disk_full", "ensure_dir"]
+
+
+#: how every command ends on a full disk or quota (one line, exit 2): the files written so far
+#: are whole (each is written under a temporary name and renamed), so the same command resumes
+DISK_FULL_ADVICE = "free some space and run the same command again: it resumes"
+_DISK_FULL = {errno.ENOSPC: "no space left on device", getattr(errno, "EDQUOT", -1): "disk quota exceeded"}
+
+
+def disk_full(exc: OSError) -> str | None:
+    """``"no space left on device"`` (or ``"disk quota exceeded"``) when ``exc`` says so, else None;
+    also pyarrow's errors, which carry the errno only in their text (``[errno 28] …``).
+
+    >>> disk_full(OSError(errno.ENOSPC, "No space left on device")), disk_full(OSError("detail: [errno 28] x"))
+    ('no space left on device', 'no space left on device')
+    >>> disk_full(OSError(errno.EACCES, "Permission denied")) is None
+    True
+    """
+    if exc.errno in _DISK_FULL:
+        return _DISK_FULL[exc.errno]
+    m = re.search(r"\[errno (\d+)\]", str(exc), re.IGNORECASE)
+    return _DISK_FULL.get(int(m.group(1))) if m else None
 
 
 def _reason(exc: OSError) -> str:
@@ -54,6 +77,9 @@ def _atomic(path: Path, write: Callable[[Path], object]) -> None:
             tmp.unlink(missing_ok=True)
         except OSError:
             pass
+        full = disk_full(exc)
+        if full:
+            raise OutputError(f"{path}: cannot write: {full}; {DISK_FULL_ADVICE}") from None
         raise OutputError(
             f"{path}: cannot write: {_reason(exc)} (files already written are intact; run again to resume)"
         ) from None

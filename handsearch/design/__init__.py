@@ -17,6 +17,7 @@ The data flows one way, stage by stage, one subpackage each:
    (the optuna search).
 
 :mod:`~handsearch.design.workers` is the one process pool both runs use;
+:mod:`~handsearch.design.progress` their progress bar (its ETA leaves out the first batch's compilation);
 :mod:`~handsearch.design.defaults` holds the constants the command line needs before any
 heavy import.
 """

@@ -22,6 +22,9 @@
   root), and so do MJCF's linear joint equality constraints (``polycoef="c0 c1 0 0 0"``).  A
   mimic naming no joint, a cyclic mimic, a nonlinear equality, or ``--q`` given to a
   follower is an error.
+* A file :mod:`handsearch.model.urdf_export` wrote carries a ``<handsearch>`` element (MJCF:
+  ``<custom><text name="handsearch.*">``): its contact types and normals, actuated joints,
+  object point and reference pose (``q = 0``) are read back (:func:`_handsearch`).
 * Lengths are converted to millimetres (URDF and MJCF lengths are metres) and rounded to
   1e-6 mm; names that the hand-file rule rejects (``joint_0.0``) are sanitised
   deterministically (:func:`sanitize`), the original kept as ``source_name``.
@@ -374,7 +377,10 @@ def import_text(
     contact : {"point", "soft", "rigid", "sliding"}
         Contact type of every tip.  ``soft`` and ``sliding`` need a normal: it points from
         the contact to the object point O (the contacts' centroid), or along the tip
-        frame's z axis where they coincide.
+        frame's z axis where they coincide.  A tip the file's ``<handsearch>`` element
+        describes (:func:`_handsearch`: files :mod:`handsearch.model.urdf_export` writes) keeps
+        the type and normal written there unless ``contact`` is another type than point; the
+        element also gives the actuated joints, the object point and the pose (``q = 0``).
     name : str, optional
         Hand name (default: the robot's name).
     command : str, optional
@@ -387,9 +393,11 @@ def import_text(
     model = _build(path, src)
     mimics = _mimics(path, src)
     ctype, tips, offsets = _options(src, contact, tips, tip_offsets)
+    meta = _handsearch(path)
+    kinds = {t: _meta_contact(src, meta, t) for t in tips} if ctype is ContactType.POINT else {}
     palm_id = _frame_id(model, src, "--palm", palm)
     chains = _chains(model, src, palm_id, palm, tips)
-    values, limits = _pose(model, src, mimics, q or {})
+    values, limits = _pose(model, src, mimics, q or {}, zero=meta.get("pose") == "reference")
     qv = pin.neutral(model)
     for jid, v in values.items():
         _set(qv, model.joints[jid], v)
@@ -412,14 +420,23 @@ def import_text(
         c = oMp.actInv(oMt).act(np.asarray(offsets[fi], float))
         contact_pts.append(c)
         tip_z.append(oMp.rotation.T @ oMt.rotation[:, 2])
-        fingers.append(Finger(finger_names[fi], joints, Contact(f"C{fi + 1}", ctype, _round_mm(c), source_name=t)))
+        ct, n = kinds.get(t) or (ctype, None)
+        normal = None if n is None else _round_axis(oMp.rotation.T @ oMt.rotation @ n)  # n: in the tip frame
+        fingers.append(Finger(finger_names[fi], joints, Contact(f"C{fi + 1}", ct, _round_mm(c), normal, t)))
     O = np.mean(contact_pts, axis=0)
-    if ctype in (ContactType.SOFT, ContactType.SLIDING):
-        for i, (c, z) in enumerate(zip(contact_pts, tip_z)):
+    for i, (c, z) in enumerate(zip(contact_pts, tip_z)):
+        ci = fingers[i].contact
+        if ci.normal is None and ci.type in (ContactType.SOFT, ContactType.SLIDING):
             n = O - c if np.linalg.norm(O - c) > GEOM_TOL * max(1.0, float(np.linalg.norm(c))) else z
-            fingers[i] = replace(fingers[i], contact=replace(fingers[i].contact, normal=_round_axis(n)))
+            fingers[i] = replace(fingers[i], contact=replace(ci, normal=_round_axis(n)))
+    if "reference" in meta:  # the object point O, in the file's palm link
+        ref = _meta_vector(src, meta, "reference")
+        O = oMp.actInv(data.oMf[model.getFrameId("palm")] if model.existFrame("palm") else oMp).act(ref)
 
-    couplings = _mimic_couplings(src, mimics, [(model.names[j], joint_names[j]) for c in chains for j in c], taken)
+    unit = {model.names[j]: LENGTH_TO_MM if model.joints[j].shortname() in _PRISMATIC else 1.0
+            for j in range(1, model.njoints)}
+    couplings = _mimic_couplings(src, mimics, [(model.names[j], joint_names[j]) for c in chains for j in c], taken,
+                                 unit)
     spec = HandSpec(name or model.name or path.stem, tuple(fingers), (), _round_mm(O), "mm", src, couplings)
     at = {model.names[j]: values[j] for c in chains for j in c if j in values}  # S joints: neutral
     head = [f"imported from {src} by handsearch import-urdf"]
@@ -427,7 +444,8 @@ def import_text(
         head.append(f"command: {command}")
     head.append("pose (source joint names; radians, file lengths):")
     head += [f"  {k} = {v:.9g}" for k, v in at.items()]
-    text = dump_hand(replace(spec, actuated=spec.actuable), header="\n".join(head))
+    actuated = spec.actuable if "actuated" not in meta else _meta_actuated(meta, model, chains, joint_names, couplings)
+    text = dump_hand(replace(spec, actuated=actuated), header="\n".join(head))
     return Imported(loads(text, src), at, text)
 
 
@@ -451,6 +469,66 @@ def _options(src: str, contact, tips, tip_offsets):
     return ctype, tips, offsets
 
 
+def _handsearch(path: Path) -> dict[str, str]:
+    """The ``<handsearch>`` element of a file :mod:`handsearch.model.urdf_export` wrote (MJCF:
+    ``<custom><text name="handsearch.KEY" data="..."/>``) as ``{key: text}``; ``{}`` if none.
+
+    Keys: ``pose`` (``reference``: joints not given by ``q`` take 0, not the generic default),
+    ``reference`` (the object point O in the link ``palm``, metres), ``actuated`` (joint names),
+    ``contact.FRAME`` (``TYPE [nx ny nz]``: that tip's contact type and normal, tip frame).
+    """
+    root = ET.parse(path).getroot()  # parsed (and checked) by _mimics already
+    if path.suffix.lower() == ".xml":
+        return {t.get("name", "")[11:]: t.get("data", "") for t in root.iter("text")
+                if t.get("name", "").startswith("handsearch.")}
+    el = root.find("handsearch")
+    if el is None:
+        return {}
+    out = dict(el.attrib)
+    for c in el.iter("contact"):
+        out[f"contact.{c.get('frame')}"] = f"{c.get('type', 'point')} {c.get('normal', '')}".strip()
+    return out
+
+
+def _meta_vector(src: str, meta: dict, key: str, words=None) -> np.ndarray:
+    words = meta[key].split() if words is None else words
+    try:
+        v = np.array([float(w) for w in words])
+        if v.shape != (3,) or not np.all(np.isfinite(v)):
+            raise ValueError
+    except ValueError:
+        raise _err(src, f"handsearch.{key}", f"must be three numbers, got '{meta[key]}'") from None
+    return v
+
+
+def _meta_contact(src: str, meta: dict, tip: str):
+    """``(type, normal or None)`` of a tip the file's ``<handsearch>`` element describes, else None."""
+    key = f"contact.{tip}"
+    if key not in meta:
+        return None
+    words = meta[key].split() or ["point"]
+    try:
+        ct = ContactType(words[0])
+    except ValueError:
+        raise _err(src, f"handsearch.{key}", f"must be one of point, soft, rigid, sliding, got '{words[0]}'") from None
+    n = _meta_vector(src, meta, key, words[1:]) if len(words) > 1 else None
+    if ct in (ContactType.SOFT, ContactType.SLIDING) and n is None:
+        raise _err(src, f"handsearch.{key}", f"a {ct.value} contact needs a normal ('{ct.value} nx ny nz')")
+    return ct, n
+
+
+def _meta_actuated(meta: dict, model, chains, joint_names, couplings) -> tuple[str, ...]:
+    """The hand's actuators from the ``<handsearch>`` element's joint names (a coupled joint:
+    its coupling; joints on no imported finger are left out)."""
+    hand_name = {model.names[j]: joint_names[j] for c in chains for j in c}
+    lead = {j: k.name for k in couplings for j in k.joints}
+    out: list[str] = []
+    for a in meta["actuated"].split():
+        if a in hand_name and lead.get(hand_name[a], hand_name[a]) not in out:
+            out.append(lead.get(hand_name[a], hand_name[a]))
+    return tuple(out)
+
+
 def _chains(model, src: str, palm_id: int, palm: str, tips) -> list[list[int]]:
     """The joints of every finger, palm to tip; no joint on two fingers."""
     chains: list[list[int]] = []
@@ -466,8 +544,9 @@ def _chains(model, src: str, palm_id: int, palm: str, tips) -> list[list[int]]:
     return chains
 
 
-def _pose(model, src: str, mimics, q: Mapping[str, float]):
-    """Every 1-DOF joint's value (given, mimicking, or :func:`default_value`) and its limits."""
+def _pose(model, src: str, mimics, q: Mapping[str, float], zero: bool = False):
+    """Every 1-DOF joint's value (given, mimicking, or :func:`default_value`; 0 with ``zero``)
+    and its limits."""
     by_name = {model.names[j]: j for j in range(1, model.njoints)}
     lo, hi = model.lowerPositionLimit, model.upperPositionLimit
 
@@ -495,7 +574,9 @@ def _pose(model, src: str, mimics, q: Mapping[str, float]):
             if root not in by_name:
                 raise _err(src, f"joints.{nm}.mimic", f"names joint '{root}', which Pinocchio's model does not have")
             return ratio * value(by_name[root]) + off
-        return given[nm] if nm in given else default_value(jid, *limits(jid))
+        if nm in given:
+            return given[nm]
+        return 0.0 if zero else default_value(jid, *limits(jid))
 
     one_dof = [j for j in range(1, model.njoints) if model.joints[j].nv == 1]
     return {j: value(j) for j in one_dof}, limits
@@ -529,12 +610,17 @@ def _joint(model, data, oMp, jid: int, name: str, value: float, limits, src: str
     return Joint(name, JointType.P if slide else JointType.R, (axis,), point, limits=lim, source_name=nm)
 
 
-def _mimic_couplings(src: str, mimics, joints, taken: set[str]) -> tuple[Coupling, ...]:
-    """One linkage per mimic root driving two or more of the hand's ``(source, hand)`` joints."""
+def _mimic_couplings(src: str, mimics, joints, taken: set[str], unit=None) -> tuple[Coupling, ...]:
+    """One linkage per mimic root driving two or more of the hand's ``(source, hand)`` joints.
+
+    ``unit``: hand units per file unit of each source joint (mm per metre for a prismatic
+    joint), so that a prismatic joint mimicking a revolute one gets its ratio in mm/rad.
+    """
+    unit = unit or {}
     groups: dict[str, list[tuple[str, float]]] = {}
     for nm, hn in joints:
         root, ratio, _ = _root(src, mimics, nm) if nm in mimics else (nm, 1.0, 0.0)
-        groups.setdefault(root, []).append((hn, ratio))
+        groups.setdefault(root, []).append((hn, ratio * unit.get(nm, 1.0) / unit.get(root, 1.0)))
     return tuple(
         Coupling(sanitize("mimic_" + root, taken), tuple(m[0] for m in ms), tuple(m[1] for m in ms),
                  CouplingType.LINKAGE)

@@ -84,7 +84,9 @@ def test_actuators_reports_reference_singularities(capsys):
     assert finite == [("A1", "A2", "B2"), ("A1", "B1", "A2"), ("A1", "B1", "B2"), ("B1", "A2", "B2")]
     assert all(e["verdict"] == "first-order" for e in ref if not e["finite"])
     assert main(["actuators", "search_spaces/hands/3F-3RR.yaml", "--size", "3"]) == 0
-    assert "not rigid at the reference pose (10):" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "rigid when locked: 20 (generic), 10 at the reference pose" in " ".join(out.split())
+    assert out.count(" rigid    1 DOF, finite ") == 4 and out.count(" rigid    1 DOF, first order ") == 6
 
 
 def test_a_weld_needs_no_point():

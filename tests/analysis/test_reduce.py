@@ -148,6 +148,28 @@ def test_random_hands_symbolic_never_contradicted(hand):
     assert np.isfinite(ref.object_dof)
 
 
+def _soft_nearly_normal_hand(point_finger: bool):
+    """A P finger with a soft contact whose normal is ``(0, 1, 1e-8)`` (found by hypothesis):
+    its tangent axis ``(0, 1e-8, -1)`` once became the direction ``(0, 1, -1e8)``, which made
+    every tolerance 1e8 times too loose and ``{T(x)}·{R}·{R}`` an ``{S(C1)}``."""
+    from fractions import Fraction as Fr
+
+    from handsearch.model.spec import Contact, ContactType, Finger, HandSpec, Joint, JointType
+
+    x, o = (Fr(1), Fr(0), Fr(0)), (Fr(0), Fr(0), Fr(0))
+    soft = Finger("f2", (Joint("J2_1", JointType.P, (x,)),),
+                  Contact("C2", ContactType.SOFT, (Fr(10), Fr(0), Fr(0)), (0.0, 1.0, 1e-8)))
+    fingers = (Finger("f1", (), Contact("C1", ContactType.POINT, o)), soft) if point_finger else (soft,)
+    return HandSpec("random", fingers, (), reference=(Fr(5 if point_finger else 10), Fr(0), Fr(0)))
+
+
+@pytest.mark.parametrize("point_finger", [False, True])
+def test_soft_contact_with_a_nearly_axial_normal(point_finger):
+    res = analyze(_soft_nearly_normal_hand(point_finger))
+    assert res.motion_verdict != "no"
+    assert all(s.verdict != "no" for s in res.derivation)
+
+
 @pytest.mark.slow
 @settings(max_examples=30, deadline=None, suppress_health_check=list(HealthCheck))
 @given(hands(max_fingers=3, max_joints=3, joint_types="RPUHCS", contact_types=("point", "rigid", "sliding", "soft")))

@@ -40,7 +40,7 @@ def test_actuators(capsys):
     assert len(d["rigid"]) == 54 and len(d["not_rigid"]) == 2
     assert {"joints", "uncontrollable_dof", "motion"} <= set(d["not_rigid"][0])
     rc, out, _ = run(capsys, "actuators", "search_spaces/hands/2F-2RR.yaml", "--size", "4")
-    assert rc == 0 and "not rigid (1)" in out
+    assert rc == 0 and "A1, B1, A2, B2  1 DOF    1 DOF, finite" in out and "rigid when locked: 0 (generic)" in out
 
 
 def test_actuators_bad_size(capsys):

@@ -131,8 +131,8 @@ def test_sigkill_at_several_moments_then_rerun_gives_the_same_tables(tmp_path):
     run(killed)
     clean, again = tmp_path / "clean", killed
     assert (again / "ranked.csv").read_bytes() == (clean / "ranked.csv").read_bytes()
-    for h in sorted((clean / "hands").glob("*.yaml")):
-        assert (again / "hands" / h.name).read_text() == h.read_text()
+    for h in sorted((clean / "hands").glob("*.yaml")):  # the same but for the folder its header names
+        assert (again / "hands" / h.name).read_text() == h.read_text().replace(str(clean), str(again))
 
 
 def test_two_writers_of_one_file_do_not_collide(tmp_path):

@@ -9,7 +9,10 @@ Stages:
    deduped (palm symmetries) and screened in one batch (:mod:`handsearch.design.screen`) with
    the seed ``(seed, chunk index)``, by the workers of :class:`~handsearch.design.workers.Pool`.
    Each finished chunk is written to ``OUT/checkpoint/chunk-NNNNNN.parquet`` (atomically),
-   so a killed run started again skips the chunks it has and gives the same table.
+   so a killed run started again skips the chunks it has and gives the same table.  A chunk
+   whose batched screen raises is screened row by row; a row that raises again is kept as
+   ``stage = 'failed'`` (:func:`~handsearch.design.workers.failed_rows`), listed with its
+   reason in ``manifest.json``, and the run goes on.
 2. **rank** -- feasible first, then the space's ``rank_by``, then the key.
 3. **refine** -- the shown top is made the verified top, by construction.  The screen's
    primitives are first-order tests, an upper bound of the finite ones; the rows are

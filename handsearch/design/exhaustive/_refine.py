@@ -216,7 +216,8 @@ class Refiner:
         while True:
             head = ranked.head(top)
             untested = (head["stage"] == "screen") & (head["primitives_met"] > 0)
-            need = [k for k in head["key"] if k not in self.judged]
+            # a row the screen failed on is final: its figures are none to verify
+            need = [k for k, s in zip(head["key"], head["stage"]) if k not in self.judged and s != "failed"]
             if not need:
                 break
             if self.out_of_time():

@@ -11,7 +11,7 @@ from typing import NamedTuple
 import pandas as pd
 
 from handsearch.core.files import ensure_dir
-from handsearch.design import export, layouts
+from handsearch.design import export, layouts, ranking
 from handsearch.design.defaults import CHUNK, LAYOUT_TIMEOUT
 from handsearch.design.exhaustive._refine import Refiner, top_warning
 from handsearch.design.exhaustive._tasks import kernel_path, prepare_checkpoint, screen_stage, tasks
@@ -64,9 +64,11 @@ def _counts(cat: layouts.Catalog, space: Space, ranked: pd.DataFrame, ref: Refin
     return counts
 
 
-def _failed(ref: Refiner) -> list[dict]:
+def _failed(ref: Refiner, screen_failed: dict[str, str]) -> list[dict]:
+    """Every layout that failed: its screen (reason ``screen: ...``), judge or full analysis, by key."""
     full = {**ref.judged, **ref.final}
-    return [{"key": k, "failure": d.get("failure", "")} for k, d in sorted(full.items()) if d.get("stage") == "failed"]
+    out = {k: d.get("failure", "") for k, d in full.items() if d.get("stage") == "failed"}
+    return [{"key": k, "failure": r} for k, r in sorted({**screen_failed, **out}.items())]
 
 
 class _Run(NamedTuple):
@@ -153,7 +155,7 @@ def enumerate_space(
         path = kernel_path(pool)
         prepare_checkpoint(ck, {"space": sp.digest, "seed": seed, "chunk_size": chunk_size, "limit": limit,
                                 "tasks": len(todo), "screen": SCREEN_VERSION, "kernels": path})
-        df, screened_now, streamed_now, t_screen = screen_stage(sp, todo, total, ck, pool, progress)
+        df, screened_now, streamed_now, t_screen, screen_failed = screen_stage(sp, todo, total, ck, pool, progress)
         t2 = time.perf_counter()
         ref = Refiner(sp, df, ck, pool, seed, top, progress, judge_limit, time_limit)
         ranked = ref.refine()
@@ -162,22 +164,24 @@ def enumerate_space(
         # queue behind its full analyses
         head = ranked.head(top)
         hands = _top_hands(cat, sp, head)
-        drawing = pool.queue(export.draw, export.draw_tasks(head, hands, out)) if report else []
+        drawing = pool.queue(export.draw, export.draw_tasks(head, hands, out, export.motions(sp))) if report else []
         ranked = ref.finish_full()
         t_full = time.perf_counter() - t2
 
         t3 = time.perf_counter()
         counts = _counts(cat, sp, ranked, ref, total, limit, screened_now, streamed_now)
-        failed = _failed(ref)
+        failed = _failed(ref, screen_failed)
         counts["failed"] = len(failed)
+        counts["screen_failed"] = len(screen_failed)
         warning = top_warning(counts, top)
         if warning:  # the CLI prints it (RunSummary.warning); every output file carries it
             log.info("%s", warning)
         drawn, head = head, ranked.head(top)
         if list(drawn["key"]) != list(head["key"]):  # finish_full warned: redraw what is shown
             hands = _top_hands(cat, sp, head)
-            drawing = pool.queue(export.draw, export.draw_tasks(head, hands, out)) if report else []
+            drawing = pool.queue(export.draw, export.draw_tasks(head, hands, out, export.motions(sp))) if report else []
         details = export.write_top(head, hands, {**ref.judged, **ref.final}, sp, seed, out)
+        ranked.attrs["run"] = ranking.run_context(sp, seed)  # the report's question, meanings, seed
         export.write_outputs(ranked, out, f"handsearch enumerate {sp.name}", counts, details, warning=warning,
                              report=report)
         versions = export.versions()

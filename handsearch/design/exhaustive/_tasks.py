@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import shutil
 import sys
 import time
@@ -19,7 +20,7 @@ from handsearch.design import layouts, ranking
 from handsearch.design.layouts import Catalog
 from handsearch.design.screen import screen
 from handsearch.design.space import Space
-from handsearch.design.workers import Pool, worker_catalog
+from handsearch.design.workers import Pool, fault_hook, screen_rows, worker_catalog
 
 log = logging.getLogger("handsearch.design.exhaustive")
 
@@ -79,15 +80,40 @@ def tasks(cat: Catalog, seed: int, chunk_size: int, limit: int | None) -> tuple[
 
 
 def screen_task(task: ScreenTask) -> pd.DataFrame:
-    """The screen rows of one task (its distinct layouts: orbit representatives)."""
+    """The screen rows of one task (its distinct layouts: orbit representatives).
+
+    Each group of layouts (one per finger count) is screened in one batch with the seed
+    ``(seed, index)``.  When that raises, its rows are screened one by one, row ``i`` of
+    group ``g`` with the seed ``(seed, index, g, i)`` (the same on every run: a resume or
+    another ``--jobs`` gives the same figures), and a row that raises again becomes
+    ``stage = 'failed'`` (:func:`~handsearch.design.workers.failed_rows`) with its reason in
+    the column ``failure``, which the chunk file carries only then
+    (:func:`screen_stage` moves it to the run's failed list)."""
     cat = worker_catalog()
     if task.kind == "enum":
         L = layouts.chunk_layouts(cat, layouts.Chunk(task.index, task.payload))
         groups = [L[layouts.canonical_mask(cat, L)]] if len(L) else []
     else:
         groups = list(layouts.sample_layouts(cat, task.payload, task.seed, task.index).values())
-    frames = [ranking.screen_table(cat, L, screen(cat, L, seed=[task.seed, task.index])) for L in groups if len(L)]
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    frames = []
+    for g, L in enumerate(groups):
+        if not len(L):
+            continue
+
+        def table(rows, batched, L=L, g=g):
+            seed = [task.seed, task.index] if batched else [task.seed, task.index, g, rows.start]
+            df = ranking.screen_table(cat, L[rows], screen(cat, L[rows], seed=seed))
+            fault_hook(df["key"], batched)
+            return df
+
+        df, failed = screen_rows(cat, L, table, f"chunk {task.index}")
+        if failed:
+            df["failure"] = [failed.get(i, "") for i in range(len(df))]
+        frames.append(df)
+    df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    if "failure" in df.columns:
+        df["failure"] = df["failure"].fillna("")
+    return df
 
 
 def _chunk_file(ck: Path, index: int) -> Path:
@@ -104,7 +130,8 @@ def screen_chunk(job: ScreenJob) -> tuple[int, int]:
 
 
 def prepare_checkpoint(ck: Path, meta: dict) -> None:
-    """Keep the checkpoint of a run with the same ``meta``, else start it afresh (saying why)."""
+    """Keep the checkpoint of a run with the same ``meta`` (without the temporary files of a
+    killed writer), else start it afresh (saying why)."""
     mpath = ck / "meta.json"
     if mpath.exists():
         try:
@@ -112,6 +139,7 @@ def prepare_checkpoint(ck: Path, meta: dict) -> None:
         except (OSError, ValueError):
             old = None
         if old == meta:
+            _sweep_temporaries(ck)
             return
         why = ", ".join(f"{k} {old.get(k)!r} (now {v!r})" for k, v in meta.items()
                         if old.get(k) != v) if isinstance(old, dict) else "unreadable"
@@ -119,6 +147,28 @@ def prepare_checkpoint(ck: Path, meta: dict) -> None:
         shutil.rmtree(ck)
     ck.mkdir(parents=True, exist_ok=True)
     atomic_write(mpath, json.dumps(meta, indent=2, sort_keys=True))
+
+
+def _sweep_temporaries(ck: Path) -> None:
+    """Remove the temporary files a killed run left in the checkpoint (``NAME.PID-XXXX.tmp``
+    of :mod:`handsearch.core.files`, never read: a file counts only under its final name)
+    whose writer is gone."""
+    if os.name != "posix":  # no signal-0 probe of a pid
+        return
+    for p in ck.rglob("*.tmp"):
+        pid = p.name[: -len(".tmp")].rsplit(".", 1)[-1].split("-")[0]
+        if pid.isdigit():
+            try:
+                os.kill(int(pid), 0)
+                continue  # its writer lives (another process writing this checkpoint)
+            except ProcessLookupError:
+                pass
+            except OSError:  # alive, another user's
+                continue
+        try:
+            p.unlink()
+        except OSError:
+            pass
 
 
 def _kernel_task(_=None) -> tuple[str, str | None]:
@@ -138,13 +188,14 @@ def kernel_path(pool: Pool) -> str:
 def screen_stage(space: Space, todo_all: list[ScreenTask], total: int, ck: Path, pool: Pool, progress: bool):
     """Screen the tasks the checkpoint lacks (each written as it finishes), then read every
     chunk back.  Returns the rows, the rows and candidates screened by this invocation (a
-    resumed run counts the checkpoint's apart) and the screen's wall time."""
-    from tqdm import tqdm
+    resumed run counts the checkpoint's apart), the screen's wall time and the reasons of
+    the rows the screen failed on (``stage = 'failed'``), by key."""
+    from handsearch.design.progress import Bar  # its rate (ETA) excludes the first chunk: compilation
 
     done = {t.index for t in todo_all if _chunk_file(ck, t.index).exists()}
     todo = [t for t in todo_all if t.index not in done]
-    bar = tqdm(total=total, initial=sum(t.size for t in todo_all if t.index in done), unit="layout",
-               file=sys.stderr, disable=not progress, desc=f"screen {space.name}", dynamic_ncols=True)
+    bar = Bar(total=total, initial=sum(t.size for t in todo_all if t.index in done), unit="layout",
+              file=sys.stderr, disable=not progress, desc=f"screen {space.name}", dynamic_ncols=True)
     t1 = time.perf_counter()
     sizes = {t.index: t.size for t in todo_all}
     screened_now = 0
@@ -159,7 +210,13 @@ def screen_stage(space: Space, todo_all: list[ScreenTask], total: int, ck: Path,
     t_screen = time.perf_counter() - t1
     frames = [frames[t.index] for t in todo_all]
     frames = [f for f in frames if len(f)]
+    failed: dict[str, str] = {}
+    for i, f in enumerate(frames):  # a chunk with rows the screen failed on carries their reasons
+        if "failure" in f.columns:
+            failed.update((k, r) for k, r in zip(f["key"], f["failure"]) if r)
+            frames[i] = f.drop(columns="failure")
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(ranking.COLUMNS))
     if space.sample is not None:
         df = df.drop_duplicates("key", keep="first").reset_index(drop=True)
-    return df, screened_now, int(sum(sizes[t.index] for t in todo)), t_screen
+        failed = {k: r for k, r in failed.items() if k in set(df.loc[df["stage"] == "failed", "key"])}
+    return df, screened_now, int(sum(sizes[t.index] for t in todo)), t_screen, failed

@@ -1,11 +1,15 @@
 """Ranking (stage 4 of design/: space → layouts → screen → **ranking** → judge → export →
 exhaustive | search): the table's rows and columns, feasibility, and the order.
 
-``_table`` (the screen's rows, columns and stages), ``_rank`` (feasibility and rank).
+``_table`` (the screen's rows, columns and stages), ``_rank`` (feasibility and rank),
+``_ties`` (exact ties: ``place`` and ``tie_note``; the run's context for the report).
 
 A row's columns are documented in ``results/README.md``.  Ranking is a stable sort:
 feasible rows first, then the space's ``rank_by`` criteria in order, then the layout
-key (so ties are broken the same way on every run and for any number of jobs).
+key (so ties are broken the same way on every run and for any number of jobs).  Rows
+equal on every criterion are exact ties: the key orders them (alphabetically, which is
+arbitrary), they share a ``place`` (the rank of the first of them) and ``tie_note`` says
+what tells them apart.
 
 Examples
 --------
@@ -18,6 +22,8 @@ Examples
 >>> out = rank(df, (RankKey("object_dof", True),), Constraints(max_actuators=6))
 >>> out[["rank", "key", "feasible"]].values.tolist()
 [[1, 'a', True], [2, 'b', True], [3, 'c', False]]
+>>> out["place"].tolist(), out.loc[1, "tie_note"]
+([1, 1, 3], 'ties #1; differs from it only in the key (b instead of a)')
 """
 
 from __future__ import annotations
@@ -34,17 +40,35 @@ from handsearch.design.ranking._table import (
     round_sig,
     screen_table,
 )
+from handsearch.design.ranking._ties import (
+    FIGURES,
+    TIE_COLUMNS,
+    TIE_DETAIL,
+    bound_texts,
+    key_difference,
+    mark_ties,
+    places,
+    run_context,
+)
 
 __all__ = [
     "COLUMNS",
     "DEX_DIGITS",
+    "FIGURES",
     "JUDGED",
     "STAGES",
+    "TIE_COLUMNS",
+    "TIE_DETAIL",
     "UNJUDGED",
     "apply_refuted",
+    "bound_texts",
     "feasibility",
+    "key_difference",
+    "mark_ties",
+    "places",
     "primitive_columns",
     "rank",
     "round_sig",
+    "run_context",
     "screen_table",
 ]

@@ -1,4 +1,5 @@
-"""Feasibility and ranking: the space's constraints and ``rank_by`` order, ties broken by the layout key.
+"""Feasibility and ranking: the space's constraints and ``rank_by`` order, exact ties ordered by the layout key
+(alphabetical: arbitrary, the same on every run) and marked as ties (``place``, ``tie_note``).
 """
 
 from __future__ import annotations
@@ -7,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from handsearch.design.ranking._table import COLUMNS
+from handsearch.design.ranking._ties import TIE_COLUMNS, bound_texts, mark_ties
 from handsearch.design.space import Constraints, RankKey
 
 __all__ = ["feasibility", "rank"]
@@ -28,12 +30,19 @@ def feasibility(df: pd.DataFrame, c: Constraints) -> tuple[pd.Series, pd.Series]
 
 
 def rank(df: pd.DataFrame, rank_by: tuple[RankKey, ...], constraints: Constraints) -> pd.DataFrame:
-    """Rows sorted best first (feasible first, then ``rank_by``, then key), with ``rank``."""
+    """Rows sorted best first (feasible first, then ``rank_by``, then key), with ``rank``,
+    ``place`` and ``tie_note`` (:func:`~handsearch.design.ranking.mark_ties`: rows equal on
+    every criterion share a place; the key only orders them).  ``attrs['ranking']`` records
+    the order and the constraints in words (what the report's ranking sentence says)."""
     feas, viol = feasibility(df, constraints)
-    out = df.assign(feasible=feas.values, violations=viol.values)
+    out = df.drop(columns=[c for c in TIE_COLUMNS if c in df.columns]).assign(feasible=feas.values,
+                                                                             violations=viol.values)
     cols = ["feasible"] + [k.column for k in rank_by] + ["key"]
     asc = [False] + [not k.descending for k in rank_by] + [True]
     out = out.sort_values(cols, ascending=asc, kind="mergesort").reset_index(drop=True)
     out.insert(0, "rank", np.arange(1, len(out) + 1))
+    mark_ties(out, [("feasible", True)] + [(k.column, k.descending) for k in rank_by])
     extra = [c for c in out.columns if c not in COLUMNS]
-    return out[[c for c in COLUMNS if c in out.columns] + extra]
+    res = out[[c for c in COLUMNS if c in out.columns] + extra]
+    res.attrs = {**df.attrs, "ranking": {**out.attrs["ranking"], "feasible_if": bound_texts(constraints)}}
+    return res

@@ -21,13 +21,13 @@ __all__ = ["COLUMNS", "DEX_DIGITS", "JUDGED", "STAGES", "UNJUDGED", "apply_refut
 
 #: column order of ranked tables (p_<primitive> columns follow ``primitives``)
 COLUMNS = (
-    "rank", "key", "feasible", "violations", "stage", "verified",
+    "rank", "place", "key", "feasible", "violations", "stage", "verified",
     "object_dof", "controllable_dof", "uncontrollable_dof", "idle_dof", "cgk_mobility",
     "n_fingers", "n_joints", "n_actuators", "primitives_met", "primitives", "required_missing",
     "reference_singular", "dexterity",
     "ref_object_dof", "ref_uncontrollable_dof", "ref_idle_dof", "converged",
     "motion", "motion_verdict", "uncontrollable_motion",
-    "topologies", "actuated", "choices",
+    "topologies", "actuated", "choices", "tie_note",
 )
 
 

@@ -19,7 +19,7 @@ from handsearch.design.screen import finite_refuted, screen
 from handsearch.design.search.objectives import constraints_ok, objective_values
 from handsearch.design.search.params import Layout, layout_catalog
 from handsearch.design.space import Space
-from handsearch.design.workers import Pool, state
+from handsearch.design.workers import Pool, fault_hook, screen_rows, state
 
 __all__ = ["FINITE_GOOD", "SCREEN_PART", "JudgeTask", "ScreenPart", "finite_line", "judge_task", "judge_top",
            "screen_layouts", "top_keys"]
@@ -47,26 +47,42 @@ def screen_part(task: ScreenPart) -> list[tuple[str, dict]]:
 
     One catalog holds every layout's designs; each row has its own walk generator, seeded
     from ``(seed, crc32(key))``, and the finite test's rows are independent of each other,
-    so a row's figures depend on its layout and the seed only.
+    so a row's figures depend on its layout and the seed only.  When the part's screen
+    raises, its rows are screened one by one (the same figures); a row that raises alone
+    too comes back ``stage = 'failed'`` (:func:`~handsearch.design.workers.failed_rows`:
+    the worst figures, last of its feasibility) with its reason in ``failure`` (a column of
+    the search's table, empty for every other row).
     """
     sp = state().space
     items = task.items
     m = len(items[0][1])
     cat = layout_catalog(sp, tuple(d for _, designs, _ in items for d in designs))
     L = np.arange(m * len(items), dtype=np.int64).reshape(len(items), m)
-    res = screen(cat, L, row_seeds=[[task.seed, zlib.crc32(key.encode())] for key, _, _ in items])
-    df = ranking.screen_table(cat, L, res)
-    mask = df[ranking.primitive_columns(sp)].to_numpy(bool)
-    worth = np.ones(len(df), bool) if task.line is None else \
-        np.array([objective_values(sp, r)[0] >= task.line for r in df.to_dict("records")])
-    tested = np.flatnonzero(mask.any(1) & worth)
-    if len(tested):  # the batched finite test clears first-order false positives, as in enumerate
-        ranking.apply_refuted(df, tested, finite_refuted(cat, L[tested], seed=task.seed, mask=mask[tested]), sp)
+    keys = [key for key, _, _ in items]
+    seeds = [[task.seed, zlib.crc32(key.encode())] for key in keys]
+
+    def table(rows: slice, batched: bool) -> pd.DataFrame:
+        fault_hook(keys[rows], batched)
+        df = ranking.screen_table(cat, L[rows], screen(cat, L[rows], row_seeds=seeds[rows]))
+        mask = df[ranking.primitive_columns(sp)].to_numpy(bool)
+        worth = np.ones(len(df), bool) if task.line is None else \
+            np.array([objective_values(sp, r)[0] >= task.line for r in df.to_dict("records")])
+        tested = np.flatnonzero(mask.any(1) & worth)
+        if len(tested):  # the batched finite test clears first-order false positives, as in enumerate
+            ranking.apply_refuted(df, tested, finite_refuted(cat, L[rows][tested], seed=task.seed,
+                                                             mask=mask[tested]), sp)
+        return df
+
+    # a row's figures depend on its layout and seed only: screened alone (when the batch
+    # raised) it gets the batch's figures; a row that raises alone too comes back failed
+    df, failed = screen_rows(cat, L, table, f"screen part of {len(items)} layouts")
     out = []
-    for (key, _, choices), row in zip(items, df.to_dict("records")):
+    for i, ((key, _, choices), row) in enumerate(zip(items, df.to_dict("records"))):
         row = {k: v.item() if isinstance(v, np.generic) else v for k, v in row.items()}
         row["key"] = key
         row["choices"] = " ".join(map(str, choices)) if choices is not None else ""
+        if i in failed:
+            row["failure"] = failed[i]
         out.append((key, row))
     return out
 

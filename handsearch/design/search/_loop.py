@@ -7,6 +7,7 @@ from __future__ import annotations
 import logging
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,6 +33,7 @@ from handsearch.design.search._optuna.storage import (
 )
 from handsearch.design.search._study import (
     distinct_rows,
+    figure_attrs,
     fixed_layout,
     free_slots,
     open_study,
@@ -157,7 +159,10 @@ class _Search:
         for slot in [None] * b.waiting + b.fresh_slots:  # queued trials first (optuna pops them first)
             if slot is not None:  # one sampler per slot: a draw depends on the completed trials only
                 self.study.sampler = make_sampler(cfg.sampler, slot_seed(cfg.seed, slot, b.others), self.fits)
-            tr = self.study.ask()
+            with warnings.catch_warnings():  # optuna warns of heartbeats outside Study.optimize: these are ours
+                warnings.filterwarnings("ignore", r"Heartbeat of storage is supposed to be used with Study\.optimize",
+                                        UserWarning)
+                tr = self.study.ask()
             tid = internals.trial_id(tr)
             self.hb.add(tid)  # first the heartbeat, then the worker's name (see recover_stale)
             internals.study_storage(self.study).set_trial_system_attr(tid, WORKER_ATTR, self.st.worker)
@@ -208,9 +213,15 @@ class _Search:
         for tr, lay in asked:
             row = fresh.get(lay.key) or self.rows[lay.key]
             try:  # another worker may have failed it as stale (a starved heartbeat)
-                for name, v in constraint_values(self.sp, row).items():
-                    tr.set_constraint(name, v)
+                with warnings.catch_warnings():  # a retry of a stale trial told halfway inherits its
+                    # constraints (optuna's retry callback copies them): the same values, as the same layout
+                    warnings.filterwarnings("ignore", r"The constraint value is ignored because this constraint",
+                                            UserWarning)
+                    for name, v in constraint_values(self.sp, row).items():
+                        tr.set_constraint(name, v)
                 tr.set_user_attr("key", lay.key)
+                for name, v in figure_attrs(row).items():  # each figure on its own, for optuna-dashboard
+                    tr.set_user_attr(name, v)
                 if lay.key in fresh and lay.key not in first_told:
                     tr.set_user_attr("row", row)
                 else:
@@ -272,11 +283,11 @@ class _Search:
         """Until the study is full or time is up; returns the seconds spent asking (the
         sampler's overhead: drawing, and choosing the local moves), screening, judging and
         telling."""
-        from tqdm import tqdm
+        from handsearch.design.progress import Bar  # its rate (ETA) excludes the first batch: compilation
 
         cfg = self.cfg
-        bar = tqdm(total=cfg.trials, initial=self.n_done, unit="trial", file=sys.stderr, disable=not cfg.progress,
-                   desc=f"search {self.sp.name}", dynamic_ncols=True)
+        bar = Bar(total=cfg.trials, initial=self.n_done, unit="trial", file=sys.stderr, disable=not cfg.progress,
+                  desc=f"search {self.sp.name}", dynamic_ncols=True)
         try:
             while not self._stopped():
                 b = self._stock()
@@ -327,6 +338,8 @@ def search(
     judge: bool = True,
     distinct: int | None = None,
     local: bool | None = None,
+    repair: bool = False,
+    storage_retry: float | str = "10m",
 ) -> SearchResult:
     """Run (or continue) a guided search of the design space file ``space``.
 
@@ -349,6 +362,12 @@ def search(
     distinct : also stop once the study holds this many distinct layouts (benchmarks).
     local : give part of each batch to neighbours of the best judged layouts
         (:mod:`handsearch.design.search.local`); default on with ``tpe``, off with the others.
+    repair : cut a journal broken before its end off at its last good record (a copy is
+        kept) and resume; without it such a journal stops the search.  A torn last record
+        is always cut off (:mod:`~handsearch.design.search._optuna.journal`).
+    storage_retry : how long (seconds or ``"10m"``) to wait for an RDB server that went away
+        before stopping with :class:`~handsearch.errors.StorageUnavailable`, no trial half
+        told (:class:`~handsearch.design.search._optuna.storage.RetryingStorage`).
 
     Returns
     -------
@@ -364,6 +383,7 @@ def search(
     if trials is not None and trials < 1:
         raise HandsearchError(f"--trials must be >= 1, got {trials}")
     timeout_s = parse_duration(timeout)
+    retry_s = parse_duration(storage_retry, key="--storage-retry")
     if trials is None and timeout_s is None:
         trials = 200
     path = Path(space)
@@ -378,7 +398,7 @@ def search(
         log.warning("%s", kernels.fallback_notice())
     config = study_config(sp, seed, sampler, batch, top, local)
     make_sampler(sampler, 0)  # a missing optional dependency fails before any work
-    st = open_storage(storage, out, heartbeat)
+    st = open_storage(storage, out, heartbeat, write=True, repair=repair, retry=retry_s)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     cfg = SearchConfig(trials, timeout_s, seed, sampler, batch, top, progress, judge, distinct, local)
     pool = None

@@ -3,6 +3,8 @@ chains, the rows and parameters of the distinct layouts."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import optuna
 from optuna.trial import TrialState
@@ -20,8 +22,8 @@ from handsearch.design.search.params import Layout, Plan, suggest_layout
 from handsearch.design.space import Space
 from handsearch.errors import HandsearchError
 
-__all__ = ["CONFIG_ATTR", "distinct_rows", "first_trials", "fixed_layout", "free_slots", "open_study", "over_cap",
-           "params_by_key", "slot_seed", "study_config"]
+__all__ = ["CONFIG_ATTR", "FIGURE_ATTRS", "distinct_rows", "figure_attrs", "first_trials", "fixed_layout",
+           "free_slots", "metric_names", "open_study", "over_cap", "params_by_key", "slot_seed", "study_config"]
 
 
 CONFIG_ATTR = "handsearch"  #: study user attribute: what must match to continue a study
@@ -51,6 +53,42 @@ def study_config(space: Space, seed: int, sampler: str, batch: int, top: int, lo
             "screen": SCREEN_VERSION, "kernels": kernels.path()}
 
 
+#: the figures of a row each told as its own numeric user attribute (optuna-dashboard's trial
+#: table, parallel coordinates and importances read them; the ``row`` JSON stays for the report)
+FIGURE_ATTRS = ("object_dof", "controllable_dof", "uncontrollable_dof", "primitives_met", "n_actuators",
+                "dexterity", "verified")
+
+
+def figure_attrs(row: dict) -> dict[str, float | int]:
+    """The :data:`FIGURE_ATTRS` of a row that hold a number (``verified``: 0/1; missing and NaN
+    ones are left out)."""
+    out: dict = {}
+    for c in FIGURE_ATTRS:
+        v = row.get(c)
+        if isinstance(v, (bool, np.bool_)):  # 0/1: the dashboard sorts and plots numbers only
+            out[c] = int(v)
+        elif isinstance(v, (int, float, np.integer, np.floating)) and np.isfinite(v):
+            out[c] = int(v) if isinstance(v, (int, np.integer)) else float(v)
+    return out
+
+
+def metric_names(space: Space) -> list[str]:
+    """The objectives' names shown by optuna-dashboard (``Study.set_metric_names``): the
+    objective columns, or for the one ``rank_by`` score a name saying it is encoded."""
+    if not space.objectives:
+        return ["score (rank_by encoded)"]
+    return [k.column for k in space.objectives]
+
+
+def _set_metric_names(study: optuna.Study, names: list[str]) -> None:
+    """Name the objectives once (idempotent: a resume or another worker finds them set)."""
+    if study.metric_names == names:
+        return
+    with warnings.catch_warnings():  # experimental in optuna
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        study.set_metric_names(names)
+
+
 def open_study(st: Store, name: str, space: Space, text: str, config: dict, toml: bool) -> optuna.Study:
     try:
         study = optuna.create_study(study_name=name, storage=st.storage, directions=config["directions"],
@@ -69,6 +107,7 @@ def open_study(st: Store, name: str, space: Space, text: str, config: dict, toml
                 if old.get("kernels") != config.get("kernels") else "")
         raise HandsearchError(f"study {name!r} in {st.label} was started with another {diff}{hint}: "
                               "run with the same settings to continue it, or give --study NAME or --out DIR")
+    _set_metric_names(study, metric_names(space))
     return study
 
 

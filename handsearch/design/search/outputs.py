@@ -35,7 +35,7 @@ from handsearch.design.search.params import Plan, layout_catalog, search_plan
 from handsearch.design.space import Space, loads
 from handsearch.design.workers import Pool
 from handsearch.errors import HandsearchError
-from handsearch.report import tables
+from handsearch.report import plots, tables
 
 __all__ = ["finish", "hypervolume_curve", "pareto_mask", "rebuild"]
 
@@ -116,61 +116,14 @@ def _table(study: optuna.Study, sp: Space, plan: Plan, pool: Pool, top: int, see
               "failed": len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.FAIL,))),
               "feasible": int(ranked["feasible"].sum()), "pareto": int(ranked["pareto"].sum()),
               "judged": judged, "full": int((ranked["stage"] == "full").sum())}
-    extra = {"full": full, "designs": designs, "first": first, "values": vals, "maximise": maxi}
+    extra = {"full": full, "designs": designs, "first": first, "values": vals, "maximise": maxi, "trials": n_done}
     return ranked[cols], counts, extra
 
 
 def _plots(out: Path, ranked: pd.DataFrame, sp: Space, extra: dict) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    names = objective_names(sp)
-    maxi = extra["maximise"]
-    order = ranked.sort_values("trial", kind="mergesort")
-    vals = np.array([objective_values(sp, r) for r in order.to_dict("records")]) if len(order) else np.zeros((0, 1))
-    feas = order["feasible"].to_numpy(bool) if len(order) else np.zeros(0, bool)
-    # pareto.png: the first two objectives (or the first two rank_by columns)
-    cols = [k.column for k in (sp.objectives or sp.rank_by)][:2]
-    if len(cols) < 2:
-        cols = cols + ["n_actuators" if cols[0] != "n_actuators" else "object_dof"]
-    fig, ax = plt.subplots(figsize=(6, 4.5), dpi=90)
-    if len(ranked):
-        rng = np.random.default_rng(0)
-        jit = lambda s: s.to_numpy(float) + rng.uniform(-0.15, 0.15, len(s)) * (s.dtype != float)
-        f = ranked["feasible"].to_numpy(bool)
-        p = ranked["pareto"].to_numpy(bool)
-        ax.scatter(jit(ranked[cols[0]][~f]), jit(ranked[cols[1]][~f]), s=8, c="0.8", label="infeasible")
-        ax.scatter(jit(ranked[cols[0]][f & ~p]), jit(ranked[cols[1]][f & ~p]), s=10, c="C0", label="feasible")
-        ax.scatter(ranked[cols[0]][p], ranked[cols[1]][p], s=40, c="C3", marker="*", label="Pareto front")
-        ax.legend(fontsize=8)
-    ax.set_xlabel(cols[0])
-    ax.set_ylabel(cols[1])
-    ax.set_title(f"{sp.name}: distinct layouts (objectives {', '.join(names)})", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "pareto.png")
-    plt.close(fig)
-    # convergence.png: best (first objective, feasible) and hypervolume vs distinct evaluations
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8), dpi=90)
-    if len(vals):
-        sgn = 1.0 if maxi[0] else -1.0
-        v0 = np.where(feas, sgn * vals[:, 0], -np.inf)
-        best = np.maximum.accumulate(v0) * sgn
-        a1.plot(np.arange(1, len(best) + 1), np.where(np.isfinite(best), best, np.nan))
-        fv = np.where(feas[:, None], vals, np.nan)
-        ok = ~np.isnan(fv).any(1)
-        if ok.any():
-            g, hv = hypervolume_curve(vals[ok], maxi)
-            a2.plot(np.flatnonzero(ok)[g - 1] + 1, hv)
-    a1.set_xlabel("distinct evaluations")
-    a1.set_ylabel(f"best {names[0]} (feasible)")
-    a2.set_xlabel("distinct evaluations")
-    a2.set_ylabel("hypervolume (feasible)")
-    fig.suptitle(f"{sp.name}: convergence", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(out / "convergence.png")
-    plt.close(fig)
+    """``pareto.png`` and ``convergence.png`` (:mod:`handsearch.report.plots`)."""
+    plots.search_plots(ranked, out, sp.objectives, sp.rank_by, sp.name, trials=extra.get("trials"),
+                       hypervolume=hypervolume)
 
 
 @dataclass(frozen=True, slots=True)
@@ -190,12 +143,42 @@ class Outputs:
     judge: bool = True
 
 
+UNIQUE_COUNT_MAX = 1_000_000  #: candidate layouts up to which a search counts the space's unique layouts (~1 s)
+
+
+def _space_counts(o: Outputs) -> dict:
+    """The space's ``raw`` option combinations and ``candidates`` (a discrete space's catalog
+    has them), and its ``unique`` layouts after palm symmetries when the catalog is small
+    enough to stream (:data:`UNIQUE_COUNT_MAX` candidates); nothing for a continuous space."""
+    cat = o.plan.catalog
+    if cat is None:
+        return {}
+    out = {"raw": int(cat.raw), "candidates": int(sum(cat.segment_sizes))}
+    if out["candidates"] <= UNIQUE_COUNT_MAX:
+        out["unique"] = int(layouts.counts(cat).unique)
+    return out
+
+
+def _coverage(counts: dict) -> str:
+    """How much of the space the search saw: its distinct layouts out of the space's."""
+    n = counts.get("distinct", 0)
+    if "unique" in counts:
+        u = counts["unique"]
+        return f"{n:,} of the space's {u:,} layouts ({100.0 * n / u:.0f} %) evaluated" if u else "an empty space"
+    if "candidates" in counts:
+        return (f"{n:,} of at most {counts['candidates']:,} candidate layouts evaluated (the count after palm "
+                f"symmetries is not computed for a space of more than {UNIQUE_COUNT_MAX:,} candidates)")
+    return f"{n:,} distinct layouts evaluated, out of an unknown number (the space has continuous parameters)"
+
+
 def _summary(o: Outputs, counts: dict) -> str:
-    """The report's one-paragraph summary of the search."""
+    """The report's one-paragraph summary of the search (``counts`` with the space's, :func:`_space_counts`)."""
+    front = ", ".join(objective_names(o.space)) if o.space.objectives else "the rank_by score (one objective)"
     return (f"{counts.get('trials', 0)} trials ({o.sampler}), {counts.get('distinct', 0)} distinct layouts evaluated "
             f"({counts.get('repeats', 0)} repeats cost nothing), {counts.get('feasible', 0)} feasible, "
-            f"{counts.get('pareto', 0)} on the Pareto front of {', '.join(objective_names(o.space))}; "
-            f"{counts.get('judged', 0)} judged, top {counts.get('full', 0)} fully analysed.")
+            f"{counts.get('pareto', 0)} on the Pareto front of {front}; "
+            f"{counts.get('judged', 0)} judged, top {counts.get('full', 0)} fully analysed. "
+            f"Coverage: {_coverage(counts)}.")
 
 
 def _top_hands(o: Outputs, head: pd.DataFrame, designs: dict) -> dict:
@@ -227,18 +210,24 @@ def finish(study: optuna.Study, o: Outputs, pool: Pool) -> tuple[pd.DataFrame, d
     sp, out = o.space, Path(o.out)
     ranked, counts, extra = _table(study, sp, o.plan, pool, o.top, o.seed, o.sampler, o.judge,
                                    JudgeCache(out) if o.report else None)
-    md = {"raw": "-", "candidates": "-", "unique": "-", "screened": counts.get("distinct", 0),
-          "feasible": counts.get("feasible", 0), "full": counts.get("full", 0)}
+    counts.update(_space_counts(o))
+    # exact ties among rows equal on every criterion of the search's order (feasible, pareto, rank_by)
+    ranking.mark_ties(ranked, [("feasible", True), ("pareto", True)] + [(k.column, k.descending) for k in sp.rank_by])
+    ranked.attrs["run"] = ranking.run_context(sp, o.seed)
+    md = {**{k: counts[k] for k in ("raw", "candidates", "unique") if k in counts},
+          "trials": counts.get("trials", 0), "distinct": counts.get("distinct", 0),
+          "screened": counts.get("distinct", 0), "feasible": counts.get("feasible", 0), "full": counts.get("full", 0)}
     details: list[dict] = []
     full_report = o.report and len(ranked) > 0
     if full_report:
         _plots(out, ranked, sp, extra)
         head = ranked.head(o.top)
         hands = _top_hands(o, head, extra["designs"])
-        queued = pool.queue(export.draw, export.draw_tasks(head, hands, out))
+        queued = pool.queue(export.draw, export.draw_tasks(head, hands, out, export.motions(sp)))
         details = export.write_top(head, hands, extra["full"], sp, o.seed, out, command="handsearch search")
     export.write_outputs(ranked, out, f"handsearch search {sp.name}", md, details, summary=_summary(o, counts),
-                         images=(("pareto.png", "Pareto front"), ("convergence.png", "convergence")),
+                         images=(("pareto.png", "Pareto front" if len(sp.objectives) > 1 else "best against trials"),
+                                 ("convergence.png", "convergence")),
                          report=full_report)
     if full_report:
         pool.finish(queued)

@@ -1,14 +1,11 @@
 """handsearch search: parameters, cache, reproducibility, resume after SIGKILL, workers on the
 journal and on a real PostgreSQL server, outputs rebuilt from the study, errors."""
 
-import glob
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
-import tempfile
 import time
 from collections import Counter
 from pathlib import Path
@@ -215,39 +212,7 @@ def test_two_workers_on_one_journal(tmp_path):
 
 
 # ----------------------------------------------------------------------- PostgreSQL
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture(scope="module")
-def postgres():
-    """A throw-away PostgreSQL server on loopback (initdb in a temporary folder, pg_ctl)."""
-    bins = sorted(glob.glob("/usr/lib/postgresql/*/bin/initdb"))
-    if not bins:
-        pytest.skip("PostgreSQL server binaries not installed (Debian package postgresql; .ci/run installs it)")
-    pytest.importorskip("psycopg2", reason="psycopg2-binary not installed")
-    bindir = Path(bins[-1]).parent
-    root = Path(tempfile.mkdtemp(prefix="hs-pg-"))
-    as_user: list[str] = []
-    if os.geteuid() == 0:  # initdb refuses root: run the server as the postgres user
-        shutil.chown(root, "postgres")
-        as_user = ["runuser", "-u", "postgres", "--"]
-    port = _free_port()
-    data = root / "data"
-    run = lambda *a: subprocess.run([*as_user, *map(str, a)], check=True, capture_output=True)
-    run(bindir / "initdb", "-D", data, "-A", "trust", "-U", "hs", "--no-sync", "-E", "UTF8")
-    run(bindir / "pg_ctl", "-D", data, "-l", root / "log", "-w", "-o",
-        f"-p {port} -k {root} -c listen_addresses=127.0.0.1 -c fsync=off", "start")
-    try:
-        run(bindir / "createdb", "-h", "127.0.0.1", "-p", port, "-U", "hs", "hs")
-        yield f"postgresql+psycopg2://hs@127.0.0.1:{port}/hs"
-    finally:
-        run(bindir / "pg_ctl", "-D", data, "-m", "immediate", "-w", "stop")
-        shutil.rmtree(root, ignore_errors=True)
-
-
+# (the server: the ``postgres`` fixture of tests/design/search/conftest.py)
 @pytest.mark.slow
 def test_two_workers_on_postgres_and_a_killed_worker_is_retried(postgres, tmp_path):
     args = [QS, "--out", str(tmp_path / "pg"), "--trials", "40", "--seed", "7", "--top", "1", "--batch", "8",

@@ -24,18 +24,25 @@ What is here:
 * :func:`trial_id` and :func:`study_storage`: a trial's storage id and a study's storage,
   which optuna's public API does not give (optuna's own samplers read them the same way);
   the stale-trial recovery writes through them.  Used on every version.
+* :func:`cached_storage` and :data:`BaseHeartbeat`: optuna's trial cache in front of an RDB
+  storage (``optuna.storages._CachedStorage``, what ``optuna.create_study(storage=rdb)``
+  reads through) and the heartbeat interface of ``optuna.storages._heartbeat``, whose private
+  ``_get_stale_trial_ids`` the heartbeat check calls: the RDB storage of a search sits behind
+  :class:`~handsearch.design.search._optuna.storage.RetryingStorage`.  Used on every version.
 
 Examples
 --------
 >>> import optuna, warnings
 >>> optuna.logging.set_verbosity(optuna.logging.WARNING)
->>> warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)  # group=True
 >>> cache, study = FitCache(), optuna.create_study()
+>>> def tpe(seed):
+...     with warnings.catch_warnings():  # group=True is "experimental" in optuna
+...         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+...         return BatchTPESampler(seed=seed, cache=cache, multivariate=True, group=True, constant_liar=False)
 >>> for b in range(6):                      # batches of 4 asks, as the search asks them
 ...     asked = []
 ...     for i in range(4):
-...         study.sampler = BatchTPESampler(seed=4 * b + i, cache=cache, multivariate=True,
-...                                         group=True, constant_liar=False)
+...         study.sampler = tpe(4 * b + i)
 ...         asked.append(study.ask())
 ...         _ = asked[-1].suggest_float("x", -1, 1)
 ...     for t in asked:
@@ -52,6 +59,7 @@ from collections.abc import Callable
 from typing import Any
 
 import optuna
+from optuna.storages._heartbeat import BaseHeartbeat
 from optuna.trial import TrialState
 
 try:  # the private names used below; an optuna without them is not known()
@@ -64,7 +72,8 @@ try:  # the private names used below; an optuna without them is not known()
 except ImportError:  # pragma: no cover - an optuna this module was not written for
     _split_trials = default_gamma = default_gamma_multiobjective = _SearchSpaceGroup = None
 
-__all__ = ["VERSIONS", "BatchTPESampler", "FitCache", "known", "study_storage", "trial_id"]
+__all__ = ["VERSIONS", "BaseHeartbeat", "BatchTPESampler", "FitCache", "cached_storage", "known", "study_storage",
+           "trial_id"]
 
 #: the optuna releases this module was verified on (``tests/design/search/test_samplers.py``)
 VERSIONS = ("5.0.0", "5.1.0")
@@ -89,6 +98,11 @@ def trial_id(trial: optuna.Trial | optuna.trial.FrozenTrial) -> int:
 def study_storage(study: optuna.Study) -> optuna.storages.BaseStorage:
     """The storage ``study`` reads and writes through (optuna's cached wrapper of an RDB)."""
     return study._storage
+
+
+def cached_storage(rdb: optuna.storages.RDBStorage) -> optuna.storages.BaseStorage:
+    """``rdb`` behind optuna's trial cache, as ``optuna.create_study(storage=rdb)`` would wrap it."""
+    return optuna.storages._CachedStorage(rdb)
 
 
 def _completed(study: optuna.Study) -> list[optuna.trial.FrozenTrial]:
