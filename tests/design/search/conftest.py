@@ -35,7 +35,9 @@ class PgServer:
         self._as_user: list[str] = []
         if os.geteuid() == 0:  # initdb refuses root: run the server as the postgres user
             shutil.chown(self.root, "postgres")
-            self._as_user = ["runuser", "-u", "postgres", "--"]
+            # runuser lives in /usr/sbin, which a non-login PATH may lack
+            runuser = shutil.which("runuser") or shutil.which("runuser", path="/usr/sbin:/sbin") or "runuser"
+            self._as_user = [runuser, "-u", "postgres", "--"]
         self.port = _free_port()
         self.data = self.root / "data"
         self.url = f"postgresql+psycopg2://hs@127.0.0.1:{self.port}/hs"
