@@ -165,7 +165,8 @@ def compiled():
             try:
                 from numba.core.errors import NumbaError
             except ImportError as e:
-                _STATUS = f"numpy: numba is not installed ({e})"
+                _STATUS = (f"numpy: numba is not installed ({e}); it is a dependency of handsearch: "
+                           "pip install 'numba>=0.60' (or reinstall handsearch) for the compiled screen")
             else:
                 try:
                     k = _build()
