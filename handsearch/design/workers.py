@@ -248,12 +248,13 @@ class Pool:
 
     @staticmethod
     def finish(queued: list) -> list:
-        """The results of :meth:`queue`'s tasks, in order, running here every one the workers
-        have not started (this process is idle otherwise), or lost when a worker died; errors
-        surface here."""
+        """The results of :meth:`queue`'s tasks, in order (run here without workers, or when a
+        worker died with one); errors surface here.  With workers this process only waits:
+        a worker has the task's imports and compiled kernels warm, this process has not (a
+        drawing run here first imports matplotlib and loads the kernels, seconds on its own)."""
         done: dict[int, object] = {}
         for i, (fn, task, fut) in enumerate(queued):
-            if fut is None or fut.cancel():
+            if fut is None:
                 done[i] = fn(task)
         out = []
         for i, (fn, task, fut) in enumerate(queued):

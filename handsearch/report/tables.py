@@ -260,9 +260,10 @@ def rule_sentence(df: pd.DataFrame) -> str:
     if order[0].lstrip("-") == "feasible" and "feasible_if" in how:
         bounds = how["feasible_if"]
         words[0] += f" (feasible: {', '.join(bounds)})" if bounds else " (the space sets no constraint)"
+    listed = ("and are listed in the order the search first drew them (trial number), as optuna lists them"
+              if how.get("tiebreak") == "trial" else ", and their order, alphabetical by key, is arbitrary")
     return (f"Ranked {words[0]}, then " + ", then ".join(words[1:]) if len(words) > 1 else f"Ranked {words[0]}") + (
-        "; rows equal on all of these are exact ties: they share a place (=1), and their order, alphabetical "
-        "by key, is arbitrary.")
+        f"; rows equal on all of these are exact ties: they share a place (=1){listed}.")
 
 
 def rows_line(shown: int, total: int) -> str:

@@ -113,8 +113,9 @@ class Refiner:
         self._unchanged = first if self.w >= len(self.order) else None
 
     # -- pieces
-    def rank_all(self) -> pd.DataFrame:
-        return ranking.rank(self.base, self.space.rank_by, self.space.constraints)
+    def rank_all(self, ties: bool = False) -> pd.DataFrame:
+        """The whole table ranked; its ties marked only for the final table (``ties``)."""
+        return ranking.rank(self.base, self.space.rank_by, self.space.constraints, ties=ties)
 
     def rank(self) -> pd.DataFrame:
         """The window ranked (the first ``W`` rows of the screen's order, tested or judged since).
@@ -127,14 +128,14 @@ class Refiner:
             return ranked
         while True:
             win = self.base.iloc[self.order[: self.w]]
-            ranked = ranking.rank(win, self.space.rank_by, self.space.constraints)
+            ranked = ranking.rank(win, self.space.rank_by, self.space.constraints, ties=False)
             if self.w >= len(self.order):
                 return ranked
             edge = pd.concat([ranked.head(self.top).drop(columns=["rank", "feasible", "violations"]),
                               self.base.iloc[self.order[self.w : self.w + 1]]])
             first_out = self.base.iloc[self.order[self.w]]["key"]
             if first_out not in set(
-                    ranking.rank(edge, self.space.rank_by, self.space.constraints)["key"].head(self.top)):
+                    ranking.rank(edge, self.space.rank_by, self.space.constraints, ties=False)["key"].head(self.top)):
                 return ranked
             self.w = min(2 * self.w, len(self.order))
 
@@ -264,7 +265,7 @@ class Refiner:
                 break
             self.judge(batch, "full", self.final, self.bar)
         self.bar.close()
-        ranked = self.rank_all()
+        ranked = self.rank_all(ties=True)
         if list(ranked.head(self.top)["key"]) != self._head:  # the full stage repeats the judge's figures
             log.warning("the full analysis changed the order of the top %d (it should repeat the judge's figures)",
                         self.top)

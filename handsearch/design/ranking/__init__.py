@@ -8,8 +8,8 @@ A row's columns are documented in ``results/README.md``.  Ranking is a stable so
 feasible rows first, then the space's ``rank_by`` criteria in order, then the layout
 key (so ties are broken the same way on every run and for any number of jobs).  Rows
 equal on every criterion are exact ties: the key orders them (alphabetically, which is
-arbitrary), they share a ``place`` (the rank of the first of them) and ``tie_note`` says
-what tells them apart.
+arbitrary; a search's table orders them by the trial that first drew them), they share a
+``place`` (the rank of the first of them) and ``tie_note`` says what tells them apart.
 
 Examples
 --------

@@ -33,7 +33,7 @@ import pandas as pd
 from handsearch.design.layouts import JOINT_LETTERS
 from handsearch.design.space import LIBRARY, Constraints, Space
 
-__all__ = ["FIGURES", "TIE_COLUMNS", "TIE_DETAIL", "bound_texts", "key_difference", "mark_ties", "places",
+__all__ = ["FIGURES", "TIE_COLUMNS", "TIE_DETAIL", "TIE_ORDER", "bound_texts", "key_difference", "mark_ties", "places",
            "run_context"]
 
 TIE_COLUMNS = ("place", "tie_note")  #: the columns :func:`mark_ties` writes
@@ -163,11 +163,17 @@ def key_difference(a: str, b: str, memo: dict | None = None) -> str:
     return _join(out) if out else "nothing (the same key)"
 
 
-def mark_ties(df: pd.DataFrame, order: list[tuple[str, bool]]) -> None:
+#: how the rows of a tie are listed, by the column that orders them (:func:`mark_ties`'s ``by``)
+TIE_ORDER = {"key": "listed in alphabetical order of key, which is arbitrary",
+             "trial": "listed in the order the search first drew them (trial number), as optuna lists them"}
+
+
+def mark_ties(df: pd.DataFrame, order: list[tuple[str, bool]], by: str = "key") -> None:
     """Write ``place`` and ``tie_note`` into a ranked table (sorted, with ``rank``), in place,
     and record the order in ``df.attrs['ranking']['order']`` (``-column``: larger first).
 
-    ``order`` is the sort's criteria, best first: ``(column, descending)`` pairs.  A row
+    ``order`` is the sort's criteria, best first: ``(column, descending)`` pairs; ``by`` the
+    column that orders the rows of a tie (:data:`TIE_ORDER`).  A row
     equal to the row above it on all of them shares its place; the first row of a tie names
     the others, the others name the first and how their key differs from its key (spelt out
     for the first :data:`TIE_DETAIL` ranks; further down only "its key") and any of
@@ -184,8 +190,7 @@ def mark_ties(df: pd.DataFrame, order: list[tuple[str, bool]]) -> None:
         first = start == np.arange(n)
         for i in np.flatnonzero((size > 1) & first).tolist():
             others = f"#{rank[i + 1]}" + (f"–#{rank[i + size[i] - 1]}" if size[i] > 2 else "")
-            notes[i] = (f"tied with {others} (equal on every ranking criterion; listed in alphabetical order "
-                        "of key, which is arbitrary)")
+            notes[i] = f"tied with {others} (equal on every ranking criterion; {TIE_ORDER[by]})"
         member = np.flatnonzero((size > 1) & ~first)
         if len(member):
             s = start[member]
@@ -219,7 +224,7 @@ def mark_ties(df: pd.DataFrame, order: list[tuple[str, bool]]) -> None:
     df["place"] = place
     df["tie_note"] = pd.Series(notes, index=df.index, dtype=str)
     df.attrs["ranking"] = {**df.attrs.get("ranking", {}),
-                           "order": [("-" if d else "") + c for c, d in order]}
+                           "order": [("-" if d else "") + c for c, d in order], "tiebreak": by}
 
 
 def bound_texts(constraints: Constraints) -> list[str]:

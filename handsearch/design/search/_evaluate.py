@@ -123,10 +123,16 @@ def judge_task(task: JudgeTask) -> tuple[str, dict]:
 
 
 def judge_top(space: Space, rows: dict[str, dict], designs: dict[str, tuple], pool: Pool,
-              top: int, seed: int) -> pd.DataFrame:
-    """Judge the rows entering the top ``top`` until it holds judged rows only; ranked table."""
+              top: int, seed: int, first: dict[str, int] | None = None) -> pd.DataFrame:
+    """Judge the rows entering the top ``top`` until it holds judged rows only; ranked table
+    (its ties not marked).  With ``first`` (the trial that first drew each key), exact ties are
+    ordered by it, as the final table orders them; else by key."""
     while True:
-        df = ranking.rank(pd.DataFrame(list(rows.values())), space.rank_by, space.constraints)
+        df = pd.DataFrame(list(rows.values()))
+        if first is not None:
+            df["trial"] = [first[k] for k in df["key"]]
+        df = ranking.rank(df, space.rank_by, space.constraints, ties=False,
+                          tiebreak="key" if first is None else "trial")
         need = [k for k in df.head(top)["key"] if rows[k]["stage"] in ranking.UNJUDGED]
         if not need:
             return df
@@ -140,5 +146,5 @@ def top_keys(sp: Space, rows: dict, top: int) -> list[str]:
     """The keys of the top ``top`` rows as ranked now."""
     if not rows or top <= 0:
         return []
-    df = ranking.rank(pd.DataFrame(list(rows.values())), sp.rank_by, sp.constraints)
+    df = ranking.rank(pd.DataFrame(list(rows.values())), sp.rank_by, sp.constraints, ties=False)
     return list(df.head(top)["key"])

@@ -77,8 +77,8 @@ def _table(study: optuna.Study, sp: Space, plan: Plan, pool: Pool, top: int, see
     done = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
     params = params_by_key(done)
     designs = {k: fixed_layout(plan, params[k]).designs for k in rows}
-    ranked = judge_top(sp, rows, designs, pool, top, seed) if judge and top > 0 else \
-        ranking.rank(pd.DataFrame(list(rows.values())), sp.rank_by, sp.constraints)
+    ranked = judge_top(sp, rows, designs, pool, top, seed, first) if judge and top > 0 else \
+        ranking.rank(pd.DataFrame(list(rows.values())), sp.rank_by, sp.constraints, ties=False)
     judged = int((~ranked["stage"].isin(ranking.UNJUDGED)).sum())
     # the full analysis of the final top (cached per key and seed)
     full: dict[str, dict] = {}
@@ -107,7 +107,8 @@ def _table(study: optuna.Study, sp: Space, plan: Plan, pool: Pool, top: int, see
     # who drew the layout first: the sampler, or a local move (design/local.py)
     firsts = first_trials(done)
     df["sampler"] = ["local" if firsts[k].user_attrs.get(LOCAL_ATTR) else sampler for k in df["key"]]
-    ranked = ranking.rank(df, sp.rank_by, sp.constraints)
+    # exact ties in the order the search first drew them (optuna's best trial is the first of its ties)
+    ranked = ranking.rank(df, sp.rank_by, sp.constraints, ties=False, tiebreak="trial")
     ranked = ranked.sort_values(["feasible", "pareto"], ascending=[False, False], kind="mergesort")
     ranked = ranked.reset_index(drop=True)
     ranked["rank"] = np.arange(1, len(ranked) + 1)
@@ -212,7 +213,12 @@ def finish(study: optuna.Study, o: Outputs, pool: Pool) -> tuple[pd.DataFrame, d
                                    JudgeCache(out) if o.report else None)
     counts.update(_space_counts(o))
     # exact ties among rows equal on every criterion of the search's order (feasible, pareto, rank_by)
-    ranking.mark_ties(ranked, [("feasible", True), ("pareto", True)] + [(k.column, k.descending) for k in sp.rank_by])
+    ranking.mark_ties(ranked, [("feasible", True), ("pareto", True)] + [(k.column, k.descending) for k in sp.rank_by],
+                      by="trial")
+    attrs = ranked.attrs
+    ranked = ranked[[c for c in ranking.COLUMNS if c in ranked.columns]
+                    + [c for c in ranked.columns if c not in ranking.COLUMNS and c not in EXTRA] + list(EXTRA)]
+    ranked.attrs = attrs
     ranked.attrs["run"] = ranking.run_context(sp, o.seed)
     md = {**{k: counts[k] for k in ("raw", "candidates", "unique") if k in counts},
           "trials": counts.get("trials", 0), "distinct": counts.get("distinct", 0),

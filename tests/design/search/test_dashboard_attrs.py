@@ -75,16 +75,28 @@ def test_constraints_are_optunas_and_infeasible_trials_are_infeasible(run):
     assert all(feasible[t.user_attrs["key"]] for t in study.best_trials)
 
 
-def test_best_trial_is_tied_with_handsearch_first(run):
-    """One objective: optuna's best trial is the earliest trial of the top score, handsearch's
-    #1 the alphabetically first key of the rows tied on every criterion: the same place."""
-    _, out, res = run
+@pytest.fixture(scope="module")
+def tied(tmp_path_factory):
+    """The quickstart search of docs/search.md (seed 0): three layouts tie at #1."""
+    out = tmp_path_factory.mktemp("tied") / "out"
+    return None, out, search(QS, out=out, **{**ARGS, "trials": 40, "seed": 0, "top": 5})
+
+
+def test_best_trial_is_handsearch_first(tied):
+    """One objective: optuna's best trial is the earliest feasible trial of the top score;
+    handsearch lists the rows tied on every criterion in the order the search first drew
+    them, so its #1 is that trial's layout (and its ties share #1's place)."""
+    _, out, res = tied
     study = _load(out)
     best = study.best_trial
     t = res.table
     first = t.iloc[0]
-    tied = set(t.loc[t["place"] == first["place"], "key"])
-    assert best.user_attrs["key"] in tied
+    tied = t.loc[t["place"] == first["place"]]
+    assert len(tied) > 1  # the quickstart search has ties at #1: the order among them is what is tested
+    assert best.user_attrs["key"] == first["key"] and best.number == first["trial"]
+    assert tied["trial"].is_monotonic_increasing
+    assert "listed in the order the search first drew them" in first["tie_note"]
+    tied = set(tied["key"])
     top = [x for x in study.get_trials(states=(optuna.trial.TrialState.COMPLETE,))
            if all(v <= 0 for v in x.constraints.values()) and x.value == best.value]
     assert best.number == min(x.number for x in top)

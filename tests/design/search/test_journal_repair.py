@@ -236,3 +236,12 @@ def test_a_full_disk_when_keeping_the_copy_changes_nothing(tmp_path, monkeypatch
     with pytest.raises(HandsearchError, match=r"study\.log: cannot keep a copy .*: no space left on device; free"):
         open_storage(None, tmp_path, write=True)
     assert path.read_bytes() == data and not [p for p in tmp_path.iterdir() if "torn" in p.name]  # no part copy
+
+
+def test_repair_refuses_a_database(tmp_path, capsys):
+    """``--repair`` cuts journal files; on a database URL it says so and does nothing."""
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    rc, err = _run(capsys, "search", *CLI, "--out", str(tmp_path / "out"), "--storage", url, "--repair")
+    assert rc == 2 and len(err.strip().splitlines()) == 1
+    assert "--repair: repairs a journal file" in err and "drop --repair" in err
+    assert not (tmp_path / "study.db").exists()

@@ -145,6 +145,9 @@ def open_storage(url: str | None, out: Path, heartbeat: int = 30, *, write: bool
             raise HandsearchError(f"{path}: cannot open the journal storage: {str(exc).splitlines()[0]}") from None
         _hold_lock(st)
         return st
+    if repair:
+        raise HandsearchError(f"--repair: repairs a journal file (OUT/study.log or --storage PATH.log); "
+                              f"{mask_url(url)!r} is a database, which keeps itself consistent: drop --repair")
     scheme = url.split("://", 1)[0].split("+", 1)[0].lower()
     if scheme not in _RDB:
         raise HandsearchError(f"--storage: unknown scheme {scheme!r} in {mask_url(url)!r} (expected "
