@@ -49,7 +49,14 @@ _TOP_KEYS = {
 }
 
 
-_FINGER_KEYS = {"topologies", "axes", "axes_by_joint", "length", "contact", "pitch", "base", "tilt"}
+_FINGER_KEYS = {"topologies", "axes", "axes_by_joint", "length", "contact", "pitch", "base", "tilt", "limits"}
+
+
+#: joint kinds a space may limit: rotations in degrees (R, H, and each rotation of U), P in space units
+_LIMITED_KINDS = ("R", "P", "H", "U")
+
+
+MAX_ROTATION_LIMIT = 360  #: largest rotation limit (degrees) a space may give
 
 
 _DEFAULT_RANK = (
@@ -312,7 +319,74 @@ def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
             src, f"{key}.length", f"every finger length must be below the contact height {height}, "
             f"got {[str(x) for x in lengths] if 'length' not in rd else 'max ' + str(top_len)}"
         )
-    return FingerOptions(tuple(seen), axes, lengths, tuple(cts), radius, height, pitch, slot_axes, tuple(ranges))
+    limits = _limits(d["limits"], src, f"{key}.limits", seen) if "limits" in d else ()
+    return FingerOptions(tuple(seen), axes, lengths, tuple(cts), radius, height, pitch, slot_axes, tuple(ranges),
+                         limits)
+
+
+def _limit_pair(v: Any, kind: str, src: str, key: str) -> tuple[Num, Num] | tuple[tuple[Num, Num], ...]:
+    """One joint's limits from the file (degrees for rotations) to hand-file units (radians)."""
+    unit = "space units" if kind == "P" else "degrees"
+    if kind == "U":
+        if not isinstance(v, list) or len(v) != 2 or not all(isinstance(x, list) for x in v):
+            raise SpecError(src, key, "must be [[lower, upper], [lower, upper]] (one pair per rotation of the U joint, "
+                            f"degrees), got {show(v)}")
+        return tuple(_limit_pair(x, "R", src, f"{key}[{i}]") for i, x in enumerate(v))
+    rule = f"must be [lower, upper] in {unit} with lower <= 0 <= upper (travel from the reference pose)"
+    if not isinstance(v, list) or len(v) != 2 or any(isinstance(x, (list, dict)) for x in v):
+        raise SpecError(src, key, f"{rule}, got {show(v)}")
+    lo, hi = (parse_number(x, src, f"{key}[{i}]") for i, x in enumerate(v))
+    if not lo <= 0 <= hi:
+        raise SpecError(src, key, f"{rule}, got {show(v)}")
+    if kind == "P":
+        return lo, hi
+    if max(-lo, hi) > MAX_ROTATION_LIMIT:
+        raise SpecError(src, key, f"rotation limits must lie within +-{MAX_ROTATION_LIMIT} degrees, got {show(v)}")
+    return math.radians(float(lo)), math.radians(float(hi))
+
+
+def _kind_limits(v: Any, src: str, key: str) -> dict[str, tuple]:
+    d = check_keys(v, set(_LIMITED_KINDS), src, key)
+    return {k: _limit_pair(d[k], k, src, f"{key}.{k}") for k in _LIMITED_KINDS if k in d}
+
+
+def _limits(v: Any, src: str, key: str, topologies: list[str]) -> tuple[tuple[str, tuple], ...]:
+    """``limits``: defaults per joint kind (``R: [-90, 90]``, ``U: [[-60, 60], [-30, 30]]``),
+    overridden per topology under ``topologies`` by kind (``{PRR: {P: [-5, 5]}}``) or joint by
+    joint (``{RRP: [[-90, 90], null, [0, 20]]}``, ``null``: unlimited).  Per topology, per joint."""
+    if not isinstance(v, dict):
+        raise SpecError(src, key, "must map joint kinds (R, P, H, U) to [lower, upper], and optionally "
+                        f"topologies to their own limits, got {show(v)}")
+    d = check_keys(v, set(_LIMITED_KINDS) | {"topologies"}, src, key)
+    base = _kind_limits({k: x for k, x in d.items() if k != "topologies"}, src, key)
+    per = d.get("topologies", {})
+    if not isinstance(per, dict):
+        raise SpecError(src, f"{key}.topologies", f"must map topologies to limits, got {show(per)}")
+    for t in per:
+        if t not in topologies:
+            raise SpecError(src, f"{key}.topologies.{t}",
+                            f"must be one of the finger's topologies ({', '.join(topologies)}), got {show(t)}")
+    out = []
+    for t in topologies:
+        k = f"{key}.topologies.{t}"
+        o = per.get(t)
+        if isinstance(o, list):
+            if len(o) != len(t):
+                raise SpecError(src, k, f"must give one entry per joint of {t} ({len(t)}), got {len(o)}")
+            joints = []
+            for j, (c, x) in enumerate(zip(t, o)):
+                if x is None:
+                    joints.append(None)
+                elif c not in _LIMITED_KINDS:
+                    raise SpecError(src, f"{k}[{j}]", f"a {c} joint takes no limits (give null), got {show(x)}")
+                else:
+                    joints.append(_limit_pair(x, c, src, f"{k}[{j}]"))
+        else:
+            kinds = {**base, **(_kind_limits(o, src, k) if o is not None else {})}
+            joints = [kinds.get(c) for c in t]
+        if any(x is not None for x in joints):
+            out.append((t, tuple(joints)))
+    return tuple(out)
 
 
 def _actuation(v: Any, src: str) -> Actuation:

@@ -93,6 +93,18 @@ class FingerOptions:
     slot_axes: tuple[tuple[AxisOption, ...], ...] | None = None  #: per axis slot (``axes_by_joint``)
     #: search parameters: ``length``, ``contact.height``, ``contact.radius``, ``tilt`` (degrees)
     ranges: tuple[tuple[str, Range], ...] = ()
+    #: joint limits per topology: ``(topology, per joint)``, each joint ``None`` (unlimited),
+    #: ``(lower, upper)`` (R, H: radians; P: space units) or, for U, one such pair per rotation
+    limits: tuple[tuple[str, tuple], ...] = ()
+
+    def joint_limits(self, topology: str) -> tuple | None:
+        """Per joint of ``topology``, its limits in hand-file units (``None``: no joint limited).
+
+        >>> fo = FingerOptions(("PR",), (), (40,), (), 15, 60, limits=(("PR", ((-5, 5), None)),))
+        >>> fo.joint_limits("PR"), fo.joint_limits("RR")
+        (((-5, 5), None), None)
+        """
+        return dict(self.limits).get(topology)
 
     def range(self, name: str) -> Range | None:
         """The :class:`Range` of a search parameter, or None when it is fixed or a list."""
