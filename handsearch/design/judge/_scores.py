@@ -7,12 +7,13 @@ from __future__ import annotations
 import pandas as pd
 
 from handsearch.design import layouts
+from handsearch.design.judge.ranges import apply_requirements, range_scores
 from handsearch.design.layouts import Catalog
 from handsearch.design.space import Space
 from handsearch.design.space import primitives as prim
 from handsearch.engine import numeric
 
-__all__ = ["full_scores", "judge_scores"]
+__all__ = ["full_scores", "judge_scores", "trial_ranges"]
 
 
 def judge_scores(cat: Catalog, row: pd.Series, seed: int = 0) -> tuple[dict, numeric.NumericFigures]:
@@ -54,7 +55,27 @@ def _judge(hand, space: Space, seed: int) -> tuple[dict, numeric.NumericFigures]
          "uncontrollable_overlap": r.uncontrollable_overlap}
         for r in pres
     ]
+    if space.range_needs() != ((), ()):
+        cols, res = range_scores(hand, space, set(met), seed=seed)
+        out = apply_requirements({**out, **cols}, space)
+        for r in out["primitive_results"]:
+            r["met"] = bool(out[f"p_{r['name']}"])
+            r["range_short"] = r["name"] not in out["primitives"].split(";") and r["name"] in met
+        out["range_results"] = res
     return out, fig
+
+
+def trial_ranges(cat: Catalog, row: dict, seed: int = 0) -> dict:
+    """A screened row (a search trial) with the range columns its space asks for, from the
+    same full-precision engine as the judge (:func:`~handsearch.design.judge.ranges.range_scores`,
+    the same seed: the judge finds the same numbers), its primitives short of a required
+    range taken away.  The primitives followed are the row's (the screen's, after the
+    batched finite test); the row is returned as is when the space asks for no range."""
+    if cat.space.range_needs() == ((), ()):
+        return row
+    met = {n for n in str(row.get("primitives") or "").split(";") if n}
+    cols, _ = range_scores(_hand(cat, pd.Series(row)), cat.space, met, seed=seed)
+    return apply_requirements({**row, **cols}, cat.space)
 
 
 def _hand(cat: Catalog, row: pd.Series):

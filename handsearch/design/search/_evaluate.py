@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from handsearch.design import ranking
-from handsearch.design.judge import full_scores
+from handsearch.design.judge import full_scores, trial_ranges
 from handsearch.design.judge.cache import normalise
 from handsearch.design.screen import finite_refuted, screen
 from handsearch.design.search.objectives import constraints_ok, objective_values
@@ -71,7 +71,11 @@ def screen_part(task: ScreenPart) -> list[tuple[str, dict]]:
         if len(tested):  # the batched finite test clears first-order false positives, as in enumerate
             ranking.apply_refuted(df, tested, finite_refuted(cat, L[rows][tested], seed=task.seed,
                                                              mask=mask[tested]), sp)
+        if ranged:  # the ranges the space asks for, per trial, by the judge's engine
+            df = pd.DataFrame([trial_ranges(cat, r, seed=task.seed) for r in df.to_dict("records")])
         return df
+
+    ranged = bool(sp.range_columns())
 
     # a row's figures depend on its layout and seed only: screened alone (when the batch
     # raised) it gets the batch's figures; a row that raises alone too comes back failed
@@ -83,7 +87,22 @@ def screen_part(task: ScreenPart) -> list[tuple[str, dict]]:
         row["choices"] = " ".join(map(str, choices)) if choices is not None else ""
         if i in failed:
             row["failure"] = failed[i]
+            row.update(_failed_ranges(sp))
         out.append((key, row))
+    return out
+
+
+def _failed_ranges(sp: Space) -> dict[str, float]:
+    """A failed row's range columns: the worse end of the space's order on each (0 where
+    it says nothing: no range), as :func:`~handsearch.design.workers.failed_rows` does for
+    the other figures."""
+    out = {c: 0.0 for c in sp.range_columns()}
+    for k in reversed((*sp.rank_by, *sp.objectives)):
+        if k.column in out:
+            out[k.column] = -1.0 if k.descending else 999.0
+    for b in sp.constraints.bounds():
+        if b.column in out:
+            out[b.column] = 999.0 if b.sign > 0 else -1.0
     return out
 
 

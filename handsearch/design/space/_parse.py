@@ -25,8 +25,9 @@ from handsearch.design.space._schema import (
     Range,
     RankKey,
     Space,
+    range_columns,
 )
-from handsearch.design.space.library import LIBRARY, PrimitiveSpec, validate_motion
+from handsearch.design.space.library import DIMENSION, LIBRARY, PrimitiveSpec, validate_motion
 from handsearch.errors import SpecError
 from handsearch.model.reader import (
     check_keys,
@@ -411,6 +412,23 @@ def _actuation(v: Any, src: str) -> Actuation:
     raise SpecError(src, "actuation.policy", f"must be one of all, chosen, budget, got {show(pol)}")
 
 
+def _requirement(d: dict, name: str, library: bool, src: str, k: str) -> dict:
+    """``min_range`` (one-parameter library primitives) or ``min_workspace`` (the others)."""
+    out = {}
+    for req in ("min_range", "min_workspace"):
+        if req not in d:
+            continue
+        if not library:
+            raise SpecError(src, f"{k}.{req}", f"needs a library primitive ({', '.join(LIBRARY)}), "
+                            f"got the space's own {name!r}")
+        one = DIMENSION[name] == 1
+        if (req == "min_range") != one:
+            raise SpecError(src, f"{k}.{req}", f"{name} is {'a one-parameter' if one else 'a multi-dimensional'} "
+                            f"primitive: give {'min_range' if one else 'min_workspace'}, not {req}")
+        out[req] = float(_positive(d[req], src, f"{k}.{req}"))
+    return out
+
+
 def _primitives(v: Any, src: str) -> tuple[PrimitiveSpec, ...]:
     if v is None:
         return ()
@@ -424,8 +442,16 @@ def _primitives(v: Any, src: str) -> tuple[PrimitiveSpec, ...]:
                 raise SpecError(src, k,
                                 f"unknown primitive {p!r} (known: {', '.join(LIBRARY)}; or give {{name, motion}})")
             out.append(PrimitiveSpec(p, LIBRARY[p].motion))
+        elif isinstance(p, dict) and len(p) == 1 and "name" not in p:
+            # {lift: {min_range: 10}}: a library primitive with a requirement
+            (name, opts), = p.items()
+            if name not in LIBRARY:
+                raise SpecError(src, f"{k}.{name}", f"unknown primitive {name!r} (known: {', '.join(LIBRARY)}; "
+                                "or give {name, motion})")
+            d = check_keys(opts, {"min_range", "min_workspace"}, src, f"{k}.{name}")
+            out.append(PrimitiveSpec(name, LIBRARY[name].motion, **_requirement(d, name, True, src, f"{k}.{name}")))
         else:
-            d = check_keys(p, {"name", "motion"}, src, k, {"name", "motion"})
+            d = check_keys(p, {"name", "motion", "min_range", "min_workspace"}, src, k, {"name", "motion"})
             name, motion = d["name"], d["motion"]
             if not isinstance(name, str) or not name.isidentifier():
                 raise SpecError(src, f"{k}.name", f"must be an identifier, got {show(name)}")
@@ -435,21 +461,28 @@ def _primitives(v: Any, src: str) -> tuple[PrimitiveSpec, ...]:
             err = validate_motion(motion)
             if err:
                 raise SpecError(src, f"{k}.motion", err)
-            out.append(PrimitiveSpec(name, motion.strip()))
+            lib = name in LIBRARY and LIBRARY[name].motion == motion.strip()
+            out.append(PrimitiveSpec(name, motion.strip(), **_requirement(d, name, lib, src, k)))
         if [q.name for q in out].count(out[-1].name) > 1:
             raise SpecError(src, k, f"duplicate primitive name {out[-1].name!r}")
     return tuple(out)
 
 
-def _constraints(v: Any, src: str, prim_names: set[str]) -> Constraints:
+def _constraints(v: Any, src: str, prim_names: set[str], rcols: tuple[str, ...] = ()) -> Constraints:
     if v is None:
         return Constraints()
     ints = {
         "max_actuators", "max_joints", "min_object_dof", "min_controllable_dof",
         "max_uncontrollable_dof", "max_idle_dof", "min_primitives_met",
     }
-    d = check_keys(v, ints | {"required_primitives", "allow_reference_singular"}, src, "constraints")
+    bounds = {f"{side}_{c}": (c, -1 if side == "min" else 1) for c in rcols for side in ("min", "max")}
+    d = check_keys(v, ints | set(bounds) | {"required_primitives", "allow_reference_singular"}, src, "constraints")
     kw: dict[str, Any] = {k: _int(d[k], src, f"constraints.{k}") for k in ints if k in d}
+    ranges = []
+    for k in sorted(k for k in d if k in bounds):
+        ranges.append((k, *bounds[k], float(parse_number(d[k], src, f"constraints.{k}"))))
+    if ranges:
+        kw["ranges"] = tuple(ranges)
     if "required_primitives" in d:
         r = d["required_primitives"]
         if not isinstance(r, list) or any(x not in prim_names for x in r):
@@ -465,22 +498,22 @@ def _constraints(v: Any, src: str, prim_names: set[str]) -> Constraints:
     return Constraints(**kw)
 
 
-def _rank_by(v: Any, src: str) -> tuple[RankKey, ...]:
+def _rank_by(v: Any, src: str, rcols: tuple[str, ...] = ()) -> tuple[RankKey, ...]:
     vals = list(_DEFAULT_RANK) if v is None else v
     if not isinstance(vals, list) or not vals:
         raise SpecError(src, "rank_by",
                         f"must be a non-empty list of columns ('-col' for largest first), got {show(v)}")
     out = []
     for i, c in enumerate(vals):
-        if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS:
+        if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS + rcols:
             raise SpecError(src, f"rank_by[{i}]",
-                            f"must be a column of {', '.join(SCORE_COLUMNS)} (prefix '-' for largest first), "
+                            f"must be a column of {', '.join(SCORE_COLUMNS + rcols)} (prefix '-' for largest first), "
                             f"got {show(c)}")
         out.append(RankKey(c.lstrip("-"), c.startswith("-")))
     return tuple(out)
 
 
-def _objectives(v: Any, src: str) -> tuple[RankKey, ...]:
+def _objectives(v: Any, src: str, rcols: tuple[str, ...] = ()) -> tuple[RankKey, ...]:
     if v is None or v == "rank_by":
         return ()
     vals = v if isinstance(v, list) else [v]
@@ -489,9 +522,9 @@ def _objectives(v: Any, src: str) -> tuple[RankKey, ...]:
                         "must be rank_by or a non-empty list of columns ('-col' to maximise), got []")
     out = []
     for i, c in enumerate(vals):
-        if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS:
+        if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS + rcols:
             raise SpecError(src, f"objectives[{i}]" if isinstance(v, list) else "objectives",
-                            f"unknown objective: must be rank_by or a column of {', '.join(SCORE_COLUMNS)} "
+                            f"unknown objective: must be rank_by or a column of {', '.join(SCORE_COLUMNS + rcols)} "
                             f"(prefix '-' to maximise), got {show(c)}")
         out.append(RankKey(c.lstrip("-"), c.startswith("-")))
     if len({k.column for k in out}) != len(out):
@@ -546,9 +579,10 @@ def space_from_mapping(data: dict[str, Any], source: str, default_name: str = "s
     reference = parse_vector(obj.get("reference", [0, 0, 60]), src, "object.reference")
     actuation = _actuation(data.get("actuation", "all"), src)
     prims = _primitives(data.get("primitives"), src)
-    cons = _constraints(data.get("constraints"), src, {p.name for p in prims})
-    rank = _rank_by(data.get("rank_by"), src)
-    objectives = _objectives(data.get("objectives"), src)
+    rcols = range_columns(prims)
+    cons = _constraints(data.get("constraints"), src, {p.name for p in prims}, rcols)
+    rank = _rank_by(data.get("rank_by"), src, rcols)
+    objectives = _objectives(data.get("objectives"), src, rcols)
     top = _int(data.get("top", 20), src, "top", 0)
     seed = _int(data.get("seed", 0), src, "seed", 0)
     sample = data.get("sample")

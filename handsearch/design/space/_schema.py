@@ -7,11 +7,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-from handsearch.design.space.library import PrimitiveSpec
+from handsearch.design.space.library import DIMENSION, LIBRARY, PrimitiveSpec
 from handsearch.model.spec import ContactType, Num, Vec
 
 __all__ = ["MAX_BASES", "MAX_FINGERS", "MAX_GRID", "MAX_JOINTS", "RELATIONAL_AXES", "SCORE_COLUMNS", "Actuation",
-           "AxisOption", "Constraints", "FingerOptions", "Range", "RankKey", "Space"]
+           "AxisOption", "Constraints", "FingerOptions", "Range", "RankKey", "Space", "range_columns"]
 
 
 #: columns a space may rank by or constrain (see results/README.md)
@@ -28,6 +28,25 @@ SCORE_COLUMNS = (
     "reference_singular",
     "dexterity",
 )
+
+
+def range_columns(primitives: tuple[PrimitiveSpec, ...]) -> tuple[str, ...]:
+    """The range columns a space's primitives may have (``rank_by``, ``objectives``,
+    ``constraints``): ``range_<p>``, ``range_<p>_minus``, ``range_<p>_plus`` for each
+    one-parameter library primitive, ``workspace_<p>`` for each other library primitive.
+
+    >>> range_columns((PrimitiveSpec("twist", "R(O,z)"), PrimitiveSpec("writing", "G(z)")))
+    ('range_twist', 'range_twist_minus', 'range_twist_plus', 'workspace_writing')
+    """
+    out: list[str] = []
+    for p in primitives:
+        if p.name not in LIBRARY or LIBRARY[p.name].motion != p.motion:
+            continue
+        if DIMENSION[p.name] == 1:
+            out += [f"range_{p.name}", f"range_{p.name}_minus", f"range_{p.name}_plus"]
+        else:
+            out.append(f"workspace_{p.name}")
+    return tuple(out)
 
 
 RELATIONAL_AXES = {"normal": "n", "radial": "r", "tangential": "t", "parallel": "p"}
@@ -157,6 +176,9 @@ class Constraints:
     min_primitives_met: int | None = None
     required_primitives: tuple[str, ...] = ()
     allow_reference_singular: bool = True
+    #: bounds on range columns: ``(constraint, column, +1 upper / -1 lower, bound)``, such as
+    #: ``("min_range_twist", "range_twist", -1, 30.0)``
+    ranges: tuple[tuple[str, str, int, float], ...] = ()
 
     #: the numeric bounds: (constraint, column, +1 for an upper bound / -1 for a lower one)
     NUMERIC = (("max_actuators", "n_actuators", 1), ("max_joints", "n_joints", 1),
@@ -172,6 +194,7 @@ class Constraints:
             out.append(Bound("required_primitives", "required_missing", 1, 0, "count"))
         if not self.allow_reference_singular:
             out.append(Bound("allow_reference_singular", "reference_singular", 1, 0, "flag"))
+        out += [Bound(name, col, sign, bound) for name, col, sign, bound in self.ranges]
         return tuple(out)
 
 
@@ -246,3 +269,27 @@ class Space:
 
     def options_at(self, base: int) -> FingerOptions:
         return self.finger_options[base if self.fixed_slots else 0]
+
+    def range_needs(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """What ranges this space asks for: the one-parameter primitives whose ranges and the
+        multi-dimensional ones whose workspaces every row needs; ``((), ())`` (none: the
+        tables have no range columns) unless a primitive sets ``min_range`` or
+        ``min_workspace`` or a range column is in ``rank_by``, ``objectives`` or
+        ``constraints``.  Once asked, every one-parameter library primitive gets its range.
+        """
+        cols = range_columns(self.primitives)
+        used = {k.column for k in (*self.rank_by, *self.objectives)} | {c for _, c, _, _ in self.constraints.ranges}
+        wanted = any(p.min_range is not None or p.min_workspace is not None for p in self.primitives) or \
+            bool(used & set(cols))
+        if not wanted:
+            return (), ()
+        one = tuple(p.name for p in self.primitives if f"range_{p.name}" in cols)
+        multi = tuple(p.name for p in self.primitives if f"workspace_{p.name}" in cols
+                      and (p.min_workspace is not None or f"workspace_{p.name}" in used))
+        return one, multi
+
+    def range_columns(self) -> tuple[str, ...]:
+        """The range columns of this space's tables (:meth:`range_needs`; empty: none)."""
+        one, multi = self.range_needs()
+        return tuple(c for n in one for c in (f"range_{n}", f"range_{n}_minus", f"range_{n}_plus")) + \
+            tuple(f"workspace_{n}" for n in multi)

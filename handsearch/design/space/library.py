@@ -21,7 +21,7 @@ from handsearch.algebra.expr import parse
 from handsearch.errors import HandsearchError
 from handsearch.model.spec import Contact, ContactType, Finger, HandSpec
 
-__all__ = ["LIBRARY", "Primitive", "PrimitiveSpec", "probe_hand", "validate_motion"]
+__all__ = ["DIMENSION", "LIBRARY", "Primitive", "PrimitiveSpec", "probe_hand", "range_unit", "validate_motion"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,12 +52,42 @@ LIBRARY: dict[str, Primitive] = {
 }
 
 
+#: each library primitive's dimension (its number of generators); one-parameter primitives
+#: have a range (``range_<name>``), the others a workspace (``workspace_<name>``)
+DIMENSION = {"lift": 1, "slide_x": 1, "slide_y": 1, "writing": 3, "twist": 1, "roll": 1, "pitch": 1,
+             "reorient": 3, "key_insertion": 2, "translate": 3, "schoenflies": 4, "full": 6}
+
+
+def range_unit(name: str, units: str = "mm") -> str:
+    """The unit of a one-parameter library primitive's range: ``deg`` for a rotation, the
+    space's length unit for a translation.
+
+    >>> range_unit("twist"), range_unit("lift", "mm")
+    ('deg', 'mm')
+    """
+    return "deg" if LIBRARY[name].motion.startswith("R(") else units
+
+
 @dataclass(frozen=True, slots=True)
 class PrimitiveSpec:
-    """A target manipulation primitive: a name and a subgroup expression (point ``O``)."""
+    """A target manipulation primitive: a name and a subgroup expression (point ``O``), and
+    the least range (one-parameter primitives: degrees or space units, from ``t₋`` to
+    ``t₊``) or workspace (the others) a hand must reach to meet it (``None``: no such
+    requirement).
+
+    >>> PrimitiveSpec("lift", "T(z)", min_range=10)
+    PrimitiveSpec(name='lift', motion='T(z)', min_range=10)
+    """
 
     name: str
     motion: str
+    min_range: float | None = None
+    min_workspace: float | None = None
+
+    def __repr__(self) -> str:
+        extra = "".join(f", {k}={getattr(self, k)!r}" for k in ("min_range", "min_workspace")
+                        if getattr(self, k) is not None)
+        return f"PrimitiveSpec(name={self.name!r}, motion={self.motion!r}{extra})"
 
 
 def probe_hand(reference=(0, 0, 0)) -> HandSpec:
