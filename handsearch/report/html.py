@@ -35,7 +35,9 @@ from handsearch.report.tables import (
     stage_legend,
 )
 
-__all__ = ["how_checked", "verdict_text", "write_report"]
+__all__ = ["RANGE_DRAWINGS", "how_checked", "range_lines", "verdict_text", "write_report"]
+
+RANGE_DRAWINGS = 10  #: top layouts drawn at the ends of their ranges (one figure each)
 
 _VERDICTS = {
     "finite": "holds for finite displacements, checked numerically",
@@ -144,13 +146,77 @@ def _does_html(a: dict) -> str:
     return out
 
 
+def _end_text(e: dict | None) -> str:
+    e = e or {}
+    if e.get("reason") == "limit" and e.get("joint"):
+        return f"{e['joint']} {e.get('bound') or ''} limit".strip()
+    return str(e.get("reason", "?"))
+
+
+def range_lines(ranges: dict) -> list[str]:
+    """One line per primitive of a layout's ranges (the engine's JSON, by primitive), as
+    ``handsearch analyze --ranges`` prints them: ``twist  −23.1° … +31.4°  (ends: B2 upper
+    limit; reach)``; a multi-dimensional primitive: its generators and workspace.
+
+    >>> range_lines({"lift": {"unit": "mm", "minus": -2.5, "plus": 4.0, "ends": {"minus": {"reason": "reach"},
+    ...              "plus": {"reason": "limit", "joint": "A1", "bound": "upper"}}}})
+    ['lift  −2.5 mm … +4 mm  (ends: reach; A1 upper limit)']
+    """
+    def one(label: str, r: dict) -> str:
+        u = "°" if r.get("unit") == "deg" else f" {r.get('unit', '')}"
+        lo, hi = float(r.get("minus") or 0.0), float(r.get("plus") or 0.0)
+        ends = r.get("ends") or {}
+        return (f"{label}  {lo:+.4g}{u} … {hi:+.4g}{u}".replace("-", "−") +
+                f"  (ends: {_end_text(ends.get('minus'))}; {_end_text(ends.get('plus'))})")
+
+    out = []
+    for name, r in ranges.items():
+        if "generators" in r:
+            out += [one(f"{name} {g.get('generator', '')}", g) for g in r["generators"]]
+            w = r.get("workspace")
+            if w:
+                out.append(f"{name} workspace  {float(w.get('value', 0)):.4g} {w.get('unit', '')}")
+        else:
+            out.append(one(name, r))
+    return out
+
+
+def _ranges_html(d: dict) -> str:
+    """The ranges of a layout (its judge's), and its drawing at their ends when drawn."""
+    rr = d.get("range_results")
+    if not rr:
+        return ""
+    items = "".join(f"<li><code>{html.escape(x)}</code></li>" for x in range_lines(rr))
+    pic = (f"<p><img src='{html.escape(d['range_figure'])}' alt='the layout at the ends of its ranges'></p>"
+           if d.get("range_figure") else "")
+    return ("<h3>how far it goes (ranges within the joint limits)</h3>"
+            "<p class='rule'>the judge's full-precision continuation; every end is drawn at its witness "
+            f"(the joint values there, in the hand file's joint names)</p><ul>{items}</ul>{pic}")
+
+
+def _draw_ranges(out: Path, details: list[dict]) -> None:
+    """Each of the first :data:`RANGE_DRAWINGS` layouts with ranges drawn at their ends
+    (``figures/ranges-rank-NNNN.png``, from its hand file): sets ``range_figure``."""
+    from handsearch.model.handfile import load_hand
+    from handsearch.report.range_drawings import draw_range_ends
+
+    for d in [d for d in details if d.get("range_results")][:RANGE_DRAWINGS]:
+        hand_file = Path(out) / str(d.get("hand", ""))
+        if not hand_file.is_file():
+            continue
+        rel = f"figures/ranges-rank-{int(d['rank']):04d}.png"
+        if draw_range_ends(load_hand(hand_file), d["range_results"], Path(out) / rel,
+                           f"#{d['rank']} {d['key']}: reference and the ends of its ranges"):
+            d["range_figure"] = rel
+
+
 def _section(d: dict, place: str, note: str) -> str:
     a = d.get("analysis", {})
     prims = "".join(_primitive_item(p) for p in d.get("primitive_results", []))
     tie = f"<p class='tie'>{html.escape(note)}</p>" if note else ""
     return (
         f"<section><h2>#{d['rank']} (place {html.escape(place)}): <code>{html.escape(d['key'])}</code></h2>{tie}"
-        f"<img src='{html.escape(d['figure'])}' alt='layout drawing'>{d.get('view3d', '')}"
+        f"<img src='{html.escape(d['figure'])}' alt='layout drawing'>{_ranges_html(d)}{d.get('view3d', '')}"
         f"{_status(d)}{_does_html(a)}<p>object DOF {a.get('object_dof', 'not analysed')}, uncontrollable DOF "
         f"{a.get('uncontrollable_dof', 'not analysed')}, idle DOF {a.get('idle_dof', 'not analysed')}, "
         f"CGK mobility {a.get('cgk_mobility', 'not analysed')}, reference singular "
@@ -230,6 +296,8 @@ def write_report(df: pd.DataFrame, out: Path, title: str, counts: dict, details:
     drawing, what it does, primitives and derivation."""
     ctx = df.attrs.get("run") or {}
     seed = ctx.get("seed")
+    details = [dict(d) for d in details]
+    _draw_ranges(out, details)
     header, rows = display_rows(df, MD_ROWS, details, marks=False)  # the marks: the matrix above it
     head = "".join(f"<th>{html.escape(c)}</th>" for c in header)
     prov = header.index("stage") if "stage" in header else -1

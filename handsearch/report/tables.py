@@ -23,7 +23,7 @@ from handsearch.model.handfile import dump_hand
 from handsearch.model.spec import HandSpec
 
 __all__ = ["MARKS", "MD_COLUMNS", "MD_ROWS", "answer_lines", "configurations", "default_of", "display_rows",
-           "format_cell", "place_texts",
+           "format_cell", "place_texts", "range_shown",
            "population", "primitive_names", "primitive_states", "provisional", "rank_list", "rows_line",
            "rule_sentence", "stage_legend", "write_hands", "write_manifest", "write_markdown", "write_tables"]
 
@@ -128,6 +128,29 @@ def _motion_text(r) -> str:
     return m if stage == "full" and m else "not analysed"
 
 
+def range_shown(df: pd.DataFrame) -> list[str]:
+    """The range columns a table shows (``range_<p>`` and ``workspace_<p>``; their
+    ``_minus``/``_plus`` columns are shown inside the ``range_<p>`` cell)."""
+    return [c for c in df.columns if (c.startswith("range_") and not c.endswith(("_minus", "_plus"))
+                                      and f"{c}_minus" in df.columns) or c.startswith("workspace_")]
+
+
+def _range_header(c: str) -> str:
+    return f"{c[len('range_'):]} range" if c.startswith("range_") else f"{c[len('workspace_'):]} workspace"
+
+
+def _range_cell(r, c: str) -> str:
+    """``−12.5 … +30.1`` (a range: its ends), the workspace's value; ``not computed`` where
+    the row has none (an enumeration's rows below the judged ones)."""
+    v = r.get(c)
+    if v is None or (isinstance(v, float) and not np.isfinite(v)) or str(v) == "":
+        return "not computed"
+    if c.startswith("workspace_"):
+        return f"{float(v):.4g}"
+    lo, hi = float(r.get(f"{c}_minus")), float(r.get(f"{c}_plus"))
+    return f"{lo:+.4g} … {hi:+.4g}".replace("-", "−")
+
+
 def display_rows(df: pd.DataFrame, rows: int = MD_ROWS, details=(),
                  marks: bool = True) -> tuple[list[str], list[list[str]]]:
     """The header and cells of the first ``rows`` rows as shown (md and html): ``place``
@@ -140,7 +163,11 @@ def display_rows(df: pd.DataFrame, rows: int = MD_ROWS, details=(),
     prov = provisional(df)[: len(head)]
     places = place_texts(df, len(head))
     cols = [c for c in MD_COLUMNS if c in df.columns or c == "place"]
-    header = [x for c in cols for x in (names if c == "primitives" else [c])]
+    ranged = range_shown(df)
+    if ranged:  # after the primitives (or their count): how far each goes
+        at = cols.index("primitives") + 1 if "primitives" in cols else len(cols)
+        cols[at:at] = ranged
+    header = [x for c in cols for x in (names if c == "primitives" else [_range_header(c)] if c in ranged else [c])]
     body = []
     for i, (_, r) in enumerate(head.iterrows()):
         cells = []
@@ -153,6 +180,8 @@ def display_rows(df: pd.DataFrame, rows: int = MD_ROWS, details=(),
                 cells += [MARKS[states[n][i]][0] for n in names]
             elif c == "motion":
                 cells.append(_motion_text(r))
+            elif c in ranged:
+                cells.append(_range_cell(r, c))
             else:
                 cells.append(format_cell(r[c]))
         body.append(cells)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
+import numpy as np
 import pytest
 
 from handsearch.design import layouts
@@ -104,3 +105,173 @@ def test_ranked_hand_files_write_the_limits(tmp_path):
     hand = load_hand(tmp_path / "out" / "hands" / "rank-0001.yaml")
     got = [j.limits for f in hand.fingers for j in f.joints]
     assert got and all(lim == pytest.approx((math.radians(-90), math.radians(45))) for lim in got)
+
+
+# ------------------------------------------------------------ primitives with a range
+PLANAR = """
+name: planar
+fingers:
+  - {base: [-30, 0, 0], topologies: [RR], axes: [y], length: 40, contact: {radius: 15, height: 60}}
+  - {base: [30, 0, 0], topologies: [RR], axes: [y], length: 40, contact: {radius: 15, height: 60}}
+object: {reference: [0, 0, 60]}
+actuation: all
+primitives: [{lift: {min_range: 1}}, slide_x, twist, writing]
+rank_by: [-range_lift, -primitives_met]
+top: 1
+"""
+
+#: the planar hand's closed-form lift reach: each fingertip stays at x = ±15 and reaches at
+#: most 40 + 25 = 65 from its base at x = ±30, so 60 + t₊ = √(65² − 15²)
+LIFT_REACH = math.sqrt(65**2 - 15**2) - 60
+
+
+def test_primitive_requirements_parse():
+    sp = loads(PLANAR, "planar.yaml")
+    assert sp.primitives[0].min_range == 1.0 and sp.primitives[1].min_range is None
+    assert [str(k) for k in sp.rank_by] == ["-range_lift", "-primitives_met"]
+    one, multi = sp.range_needs()
+    assert one == ("lift", "slide_x", "twist") and multi == ()
+    assert "range_twist_minus" in sp.range_columns() and "workspace_writing" not in sp.range_columns()
+    cons = loads(PLANAR + "constraints: {min_range_twist: 30, max_range_lift_minus: -2}\n", "p.yaml").constraints
+    assert [(b.name, b.column, b.sign, b.bound) for b in cons.bounds()] == [
+        ("max_range_lift_minus", "range_lift_minus", 1, -2.0), ("min_range_twist", "range_twist", -1, 30.0)]
+    ws = loads(PLANAR.replace("writing]", "{writing: {min_workspace: 50}}]"), "p.yaml")
+    assert ws.range_needs()[1] == ("writing",) and "workspace_writing" in ws.range_columns()
+
+
+def test_a_space_asking_no_range_has_no_range_columns():
+    sp = loads(PLANAR.replace("{lift: {min_range: 1}}", "lift").replace("-range_lift, ", ""), "p.yaml")
+    assert sp.range_needs() == ((), ()) and sp.range_columns() == ()
+
+
+@pytest.mark.parametrize("edit, key, rule", [
+    (("{lift: {min_range: 1}}", "{writing: {min_range: 1}}"), "primitives[0].writing.min_range",
+     "writing is a multi-dimensional primitive: give min_workspace"),
+    (("{lift: {min_range: 1}}", "{lift: {min_workspace: 1}}"), "primitives[0].lift.min_workspace",
+     "lift is a one-parameter primitive: give min_range"),
+    (("{lift: {min_range: 1}}", "{lift: {min_range: -1}}"), "primitives[0].lift.min_range", "must be > 0"),
+    (("{lift: {min_range: 1}}", "{lifts: {min_range: 1}}"), "primitives[0].lifts", "unknown primitive 'lifts'"),
+    (("{lift: {min_range: 1}}", "{name: up, motion: 'T(z)', min_range: 3}"), "primitives[0].min_range",
+     "needs a library primitive"),
+    (("[-range_lift,", "[-range_writing,"), "rank_by[0]", "must be a column of"),
+    (("[-range_lift,", "[-range_roll,"), "rank_by[0]", "must be a column of"),
+])
+def test_bad_range_requirements_name_the_key(edit, key, rule):
+    with pytest.raises(SpecError) as e:
+        loads(PLANAR.replace(*edit), "bad.yaml")
+    assert str(e.value).startswith(f"bad.yaml: {key}: ") and rule in str(e.value)
+
+
+def test_unknown_range_constraint_is_refused():
+    with pytest.raises(SpecError, match="constraints.min_range_roll"):
+        loads(PLANAR + "constraints: {min_range_roll: 3}\n", "bad.yaml")
+
+
+# ------------------------------------------------------------------ the judge's ranges
+def _judged(text: str, seed: int = 0) -> tuple[dict, object]:
+    import pandas as pd
+
+    from handsearch.design import ranking
+    from handsearch.design.judge import judge_scores
+    from handsearch.design.screen import screen
+
+    sp = loads(text, "planar.yaml")
+    cat = layouts.catalog(sp)
+    L = np.array([[0, 1]], dtype=np.int64)
+    row = ranking.screen_table(cat, L, screen(cat, L)).iloc[0]
+    assert np.isnan(row["range_lift"])  # the screen leaves the ranges to the judge
+    vals, _ = judge_scores(cat, pd.Series(row), seed=seed)
+    return vals, layouts.build_hand(cat, [0, 1], actuated=tuple(str(row["actuated"]).split()))
+
+
+def test_judge_gives_the_closed_form_lift_reach_with_its_witness():
+    vals, _ = _judged(PLANAR)
+    assert vals["range_lift_plus"] == pytest.approx(LIFT_REACH, abs=1e-4 * 75)
+    res = vals["range_results"]["lift"]
+    assert res["ends"]["plus"]["reason"] == "reach" and set(res["witness"]["plus"]) == {"A1", "B1", "A2", "B2"}
+    assert vals["range_lift"] == pytest.approx(vals["range_lift_plus"] - vals["range_lift_minus"])
+    assert vals["p_lift"] and "lift" in vals["primitives"].split(";")
+
+
+def test_a_binding_limit_ends_the_range_and_is_named():
+    vals, hand = _judged(PLANAR.replace("  - {base: [30", "  - {base: [30").replace(
+        "contact: {radius: 15, height: 60}}\n  - ", "contact: {radius: 15, height: 60}, limits: {R: [-10, 10]}}\n  - "))
+    plus = vals["range_results"]["lift"]["ends"]["plus"]
+    assert plus["reason"] == "limit" and plus["joint"] in ("A1", "B1") and plus["bound"] in ("lower", "upper")
+    assert 0 < vals["range_lift_plus"] < LIFT_REACH - 0.1
+    w = vals["range_results"]["lift"]["witness"]["plus"]
+    assert abs(abs(w[plus["joint"]]) - 10) < 0.2 and all(abs(w[j]) <= 10 + 1e-6 for j in ("A1", "B1"))
+    assert hand.fingers[0].joints[0].limits == pytest.approx((math.radians(-10), math.radians(10)))
+
+
+def test_a_required_range_not_reached_takes_the_primitive_away():
+    vals, _ = _judged(PLANAR.replace("min_range: 1", "min_range: 500") +
+                      "constraints: {required_primitives: [lift]}\n")
+    assert vals["range_lift"] < 500 and not vals["p_lift"] and "lift" not in vals["primitives"].split(";")
+    assert vals["required_missing"] == "lift"
+    lift = next(r for r in vals["primitive_results"] if r["name"] == "lift")
+    assert lift["met"] is False and lift["range_short"] is True
+
+
+def test_judge_ranges_are_the_engines():
+    from handsearch.engine.ranges import primitive_ranges
+
+    vals, hand = _judged(PLANAR)
+    got = primitive_ranges(hand, ["slide_x"], workspace=False)["slide_x"].generators[0]
+    assert vals["range_slide_x_minus"] == pytest.approx(got.minus, rel=1e-5, abs=1e-9)
+    assert vals["range_slide_x_plus"] == pytest.approx(got.plus, rel=1e-5, abs=1e-9)
+    assert vals["range_twist"] == 0.0  # the planar hand cannot twist: not met, range 0
+
+
+# ------------------------------------------------------- search trials and enumeration
+def test_search_trials_carry_the_ranges_and_the_judge_confirms_them(tmp_path):
+    from handsearch.design.search import search
+    from handsearch.design.search._study import fixed_layout, params_by_key
+    from handsearch.design.search.params import layout_catalog, search_plan
+    from handsearch.design.space import load_space
+    from handsearch.engine.ranges import primitive_ranges
+
+    res = search("search_spaces/two_finger_continuous.yaml", trials=8, seed=3, out=tmp_path, top=2, report=False)
+    df = res.table
+    cols = ["range_lift", "range_lift_minus", "range_lift_plus", "range_slide_x", "range_twist"]
+    assert df[cols].notna().all().all()  # every trial has its ranges: the objectives are real numbers
+    assert (df["range_lift_minus"] <= 0).all() and (df["range_lift_plus"] >= 0).all()
+    # each trial was told its row's ranges, and the judge (top rows) found the same numbers
+    by_key = {r["key"]: r for r in df.to_dict("records")}
+    told = [t for t in res.study.trials if t.values is not None]
+    assert len(told) == 8
+    for t in told:
+        row = by_key[t.user_attrs["key"]]
+        assert t.values == pytest.approx([-row["range_lift"], -row["range_slide_x"]])
+    top = df.iloc[0]
+    assert top["stage"] in ("verified", "full")
+    sp = load_space("search_spaces/two_finger_continuous.yaml", search=True)
+    lay = fixed_layout(search_plan(sp), params_by_key(res.study.get_trials(deepcopy=False))[top["key"]])
+    hand = layouts.build_hand(layout_catalog(sp, lay.designs), list(range(len(lay.designs))),
+                              actuated=tuple(str(top["actuated"]).split()))
+    assert all(j.limits is not None for f in hand.fingers for j in f.joints)
+    lift = primitive_ranges(hand, ["lift"], workspace=False)["lift"].generators[0]
+    assert top["range_lift_plus"] == pytest.approx(lift.plus, rel=1e-5, abs=1e-9)
+    assert top["range_lift_minus"] == pytest.approx(lift.minus, rel=1e-5, abs=1e-9)
+
+
+def test_enumerate_ranks_by_range_among_judged_rows_and_says_not_computed(tmp_path):
+    from handsearch.cli import main
+
+    space = tmp_path / "rr.yaml"
+    space.write_text(TWO_RR.replace("[RR, PRR]", "[RR]").replace(
+        "    topologies: {PRR: [[-5, 5], null, [-30, 30]]}\n", "").replace(
+        "primitives: [twist, lift]", "primitives: [twist, lift]\nrank_by: [-range_lift, -primitives_met]"),
+        encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["enumerate", str(space), "--out", str(out), "--no-progress", "--top", "3"]) == 0
+    import pandas as pd
+
+    df = pd.read_csv(out / "ranked.csv")
+    judged = df["stage"].isin(["verified", "full"])
+    assert judged.head(3).all() and df.loc[judged, "range_lift"].notna().all()
+    assert df.loc[~judged, "range_lift"].isna().all()  # never an unconfirmed range
+    top = df.loc[judged, "range_lift"].tolist()
+    assert top == sorted(top, reverse=True)
+    md = (out / "ranked.md").read_text(encoding="utf-8")
+    assert "lift range" in md and ("not computed" in md or judged.all())

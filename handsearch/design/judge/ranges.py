@@ -34,7 +34,8 @@ def _round(x: float) -> float:
 
 def range_scores(hand: HandSpec, space: Space, met: set[str] | None = None, seed: int = 0) -> tuple[dict, dict]:
     """The range columns of ``hand`` that ``space`` asks for, and the engine's JSON of them
-    (ends, reasons, witnesses: :func:`handsearch.engine.ranges.to_json`); ``({}, {})`` when the
+    (by primitive: ends, reasons, witnesses, as :func:`handsearch.engine.ranges.to_json`'s
+    ``"ranges"``); ``({}, {})`` when the
     space asks for none.
 
     Only the primitives in ``met`` (those the hand meets, before any required range; ``None``:
@@ -59,7 +60,8 @@ def range_scores(hand: HandSpec, space: Space, met: set[str] | None = None, seed
     for n in multi:
         pr = got.get(n)
         cols[f"workspace_{n}"] = _round(pr.workspace.value) if pr is not None and pr.workspace is not None else 0.0
-    return cols, to_json(got)
+    js = to_json(got)
+    return cols, js.get("ranges", js)
 
 
 def apply_requirements(row: dict, space: Space) -> dict:
