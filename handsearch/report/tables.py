@@ -22,10 +22,30 @@ from handsearch.core.files import atomic_parquet, atomic_write
 from handsearch.model.handfile import dump_hand
 from handsearch.model.spec import HandSpec
 
-__all__ = ["MARKS", "MD_COLUMNS", "MD_ROWS", "answer_lines", "configurations", "default_of", "display_rows",
-           "format_cell", "place_texts", "range_shown",
-           "population", "primitive_names", "primitive_states", "provisional", "rank_list", "rows_line",
-           "rule_sentence", "stage_legend", "write_hands", "write_manifest", "write_markdown", "write_tables"]
+__all__ = [
+    "MARKS",
+    "MD_COLUMNS",
+    "MD_ROWS",
+    "answer_lines",
+    "configurations",
+    "default_of",
+    "display_rows",
+    "format_cell",
+    "place_texts",
+    "population",
+    "primitive_names",
+    "primitive_states",
+    "provisional",
+    "range_shown",
+    "rank_list",
+    "rows_line",
+    "rule_sentence",
+    "stage_legend",
+    "write_hands",
+    "write_manifest",
+    "write_markdown",
+    "write_tables",
+]
 
 MD_ROWS = 30
 #: the shown columns (``primitives``: one ✓/✗ column per target primitive, :data:`MARKS`)
