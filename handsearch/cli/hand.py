@@ -64,12 +64,66 @@ def _derivation_text(res, fmt: str) -> str:
     return render_derivation(res, fmt)
 
 
+def _num(x: float, unit: str) -> str:
+    """A signed figure of a range: ``−23.1°``, ``+3.243 mm`` (0.1° and 4 significant digits)."""
+    sign = "−" if x < 0 else "+"
+    if x == 0:
+        return "0°" if unit == "deg" else f"0 {unit}"
+    if unit == "deg":
+        return f"{sign}{abs(x):.1f}°"
+    return f"{sign}{abs(x):.4g} {unit}"
+
+
+def _ranges_text(hand, ranges) -> list[str]:
+    """One line per primitive (``twist  −23.1° … +31.4°  (ends: B2 upper limit; reach)``); a
+    multi-dimensional primitive's workspace on its line, its generators under it."""
+    if not ranges:
+        return [f"{hand.name}: no library primitive moves the object (name one with --primitive)"]
+    width = max(len(n) for n in ranges) + 2
+    head = (f"{hand.name}: how far each primitive goes within the joint limits (lower bounds, witnessed; "
+            "--json gives the joint values at each end)")
+    lines = [head]
+    for name, p in ranges.items():
+        if len(p.generators) == 1 and p.workspace is None:
+            g = p.generators[0]
+            lines.append(f"  {name:<{width}}{_num(g.minus, g.unit)} … {_num(g.plus, g.unit)}  "
+                         f"(ends: {g.ends['minus']}; {g.ends['plus']})")
+            continue
+        ws = p.workspace
+        head = f"  {name:<{width}}" + ("" if ws is None else f"workspace {ws.value:.4g} {ws.unit} "
+                                       f"({ws.grid.get('reached', 0)} cells of a {ws.grid.get('cells_per_axis')}"
+                                       f"-per-axis grid)")
+        lines.append(head.rstrip() if ws is not None else head + ", ".join(g.generator for g in p.generators))
+        for g in p.generators:
+            lines.append(f"  {'':<{width}}  {g.generator:<9}{_num(g.minus, g.unit)} … {_num(g.plus, g.unit)}  "
+                         f"(ends: {g.ends['minus']}; {g.ends['plus']})")
+    return lines
+
+
+def _cmd_ranges(args, hand) -> int:
+    from handsearch.algebra.library import LIBRARY
+    from handsearch.engine.ranges import primitive_ranges, to_json
+
+    for n in args.primitive or ():
+        if n not in LIBRARY:
+            raise HandsearchError(f"--primitive: unknown primitive '{n}' (library: {', '.join(LIBRARY)})")
+    names = list(dict.fromkeys(args.primitive)) if args.primitive else None
+    ranges = primitive_ranges(hand, names, seed=args.seed)
+    if args.json:
+        print(json.dumps({"name": hand.name, "units": hand.units, **to_json(ranges)}, indent=2, ensure_ascii=False))
+    else:
+        print("\n".join(_ranges_text(hand, ranges)))
+    return 0
+
+
 def cmd_analyze(args) -> int:
     from handsearch.analysis.analyze import analyze
 
     if args.samples < 1:
         raise HandsearchError(f"--samples must be at least 1, got {args.samples}")
     hand = _hand(args)
+    if args.ranges or args.primitive:
+        return _cmd_ranges(args, hand)
     res = analyze(hand, seed=args.seed, samples=args.samples)
     if args.graph and res.graph is not None:
         from handsearch.report.graph import draw_graph
@@ -197,6 +251,12 @@ def add_parsers(sub) -> None:
     a.add_argument("--graph", metavar="PNG", help="draw the graph of kinematic constraints to a PNG")
     a.add_argument("--seed", type=int, default=0, help=seed_help)
     a.add_argument("--samples", type=int, default=5, help="generic configurations sampled (default 5)")
+    a.add_argument("--ranges", action="store_true",
+                   help="instead: how far each library primitive the hand meets goes within the joint limits "
+                   "(its range, both senses, why each end ends, the joint values there; see docs/ranges.md)")
+    a.add_argument("--primitive", action="append", metavar="NAME",
+                   help="with --ranges (implied): this library primitive only (repeatable), always reported, "
+                   "0 with the reason where the object cannot move along it")
     urdf_options(a)
     a.set_defaults(func=cmd_analyze)
 

@@ -128,7 +128,7 @@ def _joint(d: Any, source: str, key: str) -> Joint:
             f"must be one of R, P, H, C, U, S{suggest(d['type'], [t.value for t in JointType])}, got {show(d['type'])}",
         ) from None
     req, opt = JOINT_KEYS[jt]
-    opt = opt | {"source_name"} | ({"limits"} if jt.dof == 1 else set())
+    opt = opt | {"source_name"} | ({"limits"} if jt.dof == 1 or jt is JointType.U else set())
     check_keys(d, req | opt | {"name", "type"}, source, key, req | {"name"})
     name = _name(d["name"], source, f"{key}.name")
     axes: tuple[Vec, ...] = ()
@@ -149,7 +149,10 @@ def _joint(d: Any, source: str, key: str) -> Joint:
         pitch = parse_number(d["pitch"], source, f"{key}.pitch")
         if pitch == 0:
             raise SpecError(source, f"{key}.pitch", "must be non-zero (a helical pair of pitch 0 is type R)")
-    limits = _limits(d["limits"], source, f"{key}.limits") if "limits" in d else None
+    limits = None
+    if "limits" in d:
+        limits = _u_limits(d["limits"], source, f"{key}.limits") if jt is JointType.U else \
+            _limits(d["limits"], source, f"{key}.limits")
     return Joint(name=name, type=jt, axes=axes, point=point, pitch=pitch, limits=limits,
                  source_name=_source_name(d, source, key))
 
@@ -170,6 +173,14 @@ def _limits(v: Any, source: str, key: str) -> tuple[Num, Num]:
     if not lo <= 0 <= hi:
         raise SpecError(source, key, f"{rule}, got {show(v)}")
     return lo, hi
+
+
+def _u_limits(v: Any, source: str, key: str) -> tuple[tuple[Num, Num], tuple[Num, Num]]:
+    """``[[lower1, upper1], [lower2, upper2]]``: one travel per rotation of a U joint."""
+    if not isinstance(v, list) or len(v) != 2 or not all(isinstance(x, list) for x in v):
+        raise SpecError(source, key, "must be [[lower1, upper1], [lower2, upper2]] (one travel from the reference "
+                        f"pose per rotation of the U joint, lower <= 0 <= upper), got {show(v)}")
+    return tuple(_limits(x, source, f"{key}[{i}]") for i, x in enumerate(v))  # type: ignore[return-value]
 
 
 def weld_point(joints: tuple[Joint, ...] | list[Joint]) -> Vec:
@@ -417,7 +428,8 @@ def hand_to_dict(hand: HandSpec) -> dict[str, Any]:
             if j.type is JointType.H:
                 d["pitch"] = _exact_out(j.pitch)
             if j.limits is not None:
-                d["limits"] = [_exact_out(x) for x in j.limits]
+                d["limits"] = ([[_exact_out(x) for x in p] for p in j.limits] if j.type is JointType.U
+                               else [_exact_out(x) for x in j.limits])
             if j.source_name is not None:
                 d["source_name"] = j.source_name
             joints.append(d)

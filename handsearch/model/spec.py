@@ -128,8 +128,9 @@ class Joint:
     axes: tuple[Vec, ...] = ()
     point: Vec | None = None
     pitch: Num = 0
-    #: ``(lower, upper)`` travel from the reference pose (radians or lengths), or None
-    limits: tuple[Num, Num] | None = None
+    #: ``(lower, upper)`` travel from the reference pose (radians or lengths), or None; a
+    #: U joint: one pair per rotation, ``((lower1, upper1), (lower2, upper2))``
+    limits: tuple[Num, Num] | tuple[tuple[Num, Num], tuple[Num, Num]] | None = None
     #: the joint's name in the file it was imported from (a URDF name may be no hand-file name)
     source_name: str | None = None
 
@@ -143,6 +144,20 @@ class Joint:
     def kind(self) -> PairKind:
         """The joint's row of the pair table (:mod:`handsearch.model.pairs`)."""
         return JOINTS[self.type.value]
+
+    def coordinate_limits(self) -> tuple[tuple[Num, Num] | None, ...]:
+        """``(lower, upper)`` of each coordinate (radians or lengths from the reference), or None.
+
+        >>> Joint("U1", JointType.U, ((0, 0, 1), (1, 0, 0)), (0, 0, 0), limits=((-1, 1), (0, 2))).coordinate_limits()
+        ((-1, 1), (0, 2))
+        >>> Joint("A1", JointType.R, ((0, 1, 0),), (0, 0, 0)).coordinate_limits()
+        (None,)
+        """
+        if self.limits is None:
+            return (None,) * self.type.dof
+        if self.type.dof == 1:
+            return (tuple(self.limits),)
+        return tuple(tuple(p) for p in self.limits)
 
     def twists(self) -> np.ndarray:
         """Unit twists ``(k, 6)`` of the joint's coordinates at the reference pose."""

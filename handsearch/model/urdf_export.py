@@ -184,12 +184,12 @@ def _plan(hand: HandSpec, ball: bool) -> _Plan:
                 by_coord.update({c: d for c in j.coordinates})
                 origin = at
                 continue
-            for c, m in zip(j.coordinates, j.kind.motions):
+            for c, m, jl in zip(j.coordinates, j.kind.motions, j.coordinate_limits()):
                 axis = _unit(motion_axis(m, j.axes))
                 lim = None
-                if j.limits is not None:
+                if jl is not None:
                     scale = per_m if m.move is Move.TRANSLATION else 1
-                    lim = (float(Fraction(j.limits[0]) / scale), float(Fraction(j.limits[1]) / scale))
+                    lim = (float(Fraction(jl[0]) / scale), float(Fraction(jl[1]) / scale))
                 kind = "prismatic" if m.move is Move.TRANSLATION else "revolute"
                 d = _Dof(c, kind, axis, at, names.fresh(f"{c}_link"), lim)
                 dofs.append(d)

@@ -18,38 +18,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from handsearch.algebra.expr import parse
+from handsearch.algebra.library import LIBRARY, Primitive
 from handsearch.errors import HandsearchError
 from handsearch.model.spec import Contact, ContactType, Finger, HandSpec
 
 __all__ = ["LIBRARY", "Primitive", "PrimitiveSpec", "probe_hand", "validate_motion"]
-
-
-@dataclass(frozen=True, slots=True)
-class Primitive:
-    """A library primitive: its expression (``O`` = object reference point) and meaning."""
-
-    name: str
-    motion: str
-    doc: str
-
-
-LIBRARY: dict[str, Primitive] = {
-    p.name: p
-    for p in (
-        Primitive("lift", "T(z)", "translate along the palm normal"),
-        Primitive("slide_x", "T(x)", "translate along the palm's x axis"),
-        Primitive("slide_y", "T(y)", "translate along the palm's y axis"),
-        Primitive("writing", "G(z)", "planar gliding parallel to the palm"),
-        Primitive("twist", "R(O,z)", "turn about the palm normal through O (screwdriver)"),
-        Primitive("roll", "R(O,x)", "turn about the x axis through O"),
-        Primitive("pitch", "R(O,y)", "turn about the y axis through O"),
-        Primitive("reorient", "S(O)", "any rotation about O"),
-        Primitive("key_insertion", "C(O,z)", "push along and turn about the normal through O"),
-        Primitive("translate", "T3", "any translation"),
-        Primitive("schoenflies", "X(z)", "translations and turns about vertical axes"),
-        Primitive("full", "D", "any displacement"),
-    )
-}
 
 
 @dataclass(frozen=True, slots=True)

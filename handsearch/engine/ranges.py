@@ -1,0 +1,263 @@
+"""How far it goes: the finite range of each manipulation primitive within the joint limits.
+
+The **range** of a one-parameter motion ``ξ`` (a primitive's generator: ``lift`` = T(z),
+``twist`` = R(O, z), ...) is the interval ``[t₋, t₊] ∋ 0`` such that for every ``t`` in it
+the object pose ``exp(t·ξ)·g₀`` is reached by one continuous motion of the closed chain
+from the reference that keeps every contact, keeps every joint inside its limits and never
+loses control of the primitive (the motion left with the actuators locked grows beyond its
+generic dimension, or comes to contain ``ξ``).  Each end carries its reason
+(:class:`End`): ``limit`` (a joint and its bound), ``reach`` (no closure configuration
+beyond), ``singular`` (the chain's rank changes), ``uncontrollable`` or ``cap`` (±180°,
+± the hand's length scale).  Every end comes with its witness: the joint values there
+(degrees for rotations, the hand's length unit for slides), which any forward kinematics
+can check.  Where the path is not unique (idle DOF) the range is the one of the path
+computed, a lower bound proven by its witness: the minimum-norm path, and where the hand
+has limits and idle DOF also a path biased away from the limits in the null space, the
+longer kept.  See ``docs/ranges.md``.
+
+Multi-dimensional primitives (``writing``, ``reorient``, ``translate`` ...) give the range
+along each generator and a workspace measure (:mod:`handsearch.engine._ranges.workspace`).
+
+Examples
+--------
+>>> from handsearch.model.handfile import load_hand
+>>> hand = load_hand("search_spaces/hands/2F-2RR.yaml")
+>>> r = primitive_ranges(hand, ["lift"])["lift"]
+>>> g = r.generators[0]
+>>> g.generator, g.unit, g.minus < 0 < g.plus, g.ends["plus"].reason
+('T(z)', 'mm', True, 'reach')
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from handsearch.algebra.expr import parse
+from handsearch.algebra.library import LIBRARY
+from handsearch.core import linalg, screws
+from handsearch.core.tolerances import ZERO_ROTATION
+from handsearch.engine._numeric.model import build
+from handsearch.engine._ranges.chain import Chain, State, carry, chain_of, start
+from handsearch.engine._ranges.path import Baseline, Stop, figures_of, follow, trial
+from handsearch.engine._ranges.types import End, PrimitiveRange, Range, Workspace
+from handsearch.engine._ranges.workspace import workspace_of
+from handsearch.errors import HandsearchError
+from handsearch.model.spec import HandSpec
+
+__all__ = [
+    "ANGLE_TOL",
+    "LENGTH_TOL",
+    "LIMIT_BIAS",
+    "End",
+    "PrimitiveRange",
+    "Range",
+    "Workspace",
+    "basic_generators",
+    "primitive_ranges",
+    "range_of",
+    "to_json",
+]
+
+ANGLE_TOL = np.radians(0.1)  #: an end of a rotation is located to 0.1°
+LENGTH_TOL = 1e-4  #: an end of a translation is located to 0.01 % of the length scale
+LIMIT_BIAS = 0.5  #: size of the null-space motion away from the limits, per unit of step
+
+
+# ------------------------------------------------------------------------ generators
+_AXES = {"x": np.eye(3)[0], "y": np.eye(3)[1], "z": np.eye(3)[2]}
+
+
+def basic_generators(hand: HandSpec) -> dict[str, np.ndarray]:
+    """The six basic motions of the object (palm units): ``T(x) T(y) T(z) R(O, x) R(O, y) R(O, z)``.
+
+    >>> from handsearch.model.handfile import load_hand
+    >>> g = basic_generators(load_hand("search_spaces/hands/2F-2RR.yaml"))
+    >>> g["R(O, y)"].tolist()
+    [0.0, 1.0, 0.0, -60.0, 0.0, 0.0]
+    """
+    O = np.array([float(x) for x in hand.reference])
+    out = {f"T({a})": screws.translation_twist(v) for a, v in _AXES.items()}
+    out.update({f"R(O, {a})": screws.rotation_twist(v, O) for a, v in _AXES.items()})
+    return out
+
+
+def _primitive_generators(hand: HandSpec, name: str) -> dict[str, np.ndarray]:
+    """The basic motions (:func:`basic_generators`) spanned by a library primitive's algebra."""
+    p = parse(LIBRARY[name].motion, hand)
+    blocks = [b for b in p.generators() if len(b)]
+    alg = np.concatenate(blocks) if blocks else np.zeros((0, 6))
+    L = hand.length_scale()
+    out = {}
+    for label, xi in basic_generators(hand).items():
+        if linalg.overlap_dim(xi[None], alg, L) == 1:
+            out[label] = xi
+    return out
+
+
+# ----------------------------------------------------------------------------- engine
+@dataclass(frozen=True, slots=True, eq=False)
+class _Context:
+    hand: HandSpec
+    chain: Chain
+    idle: bool  #: the chain has idle DOF (a null space for the limit bias)
+    base: Baseline | None = None
+
+
+def _context(hand: HandSpec) -> _Context:
+    model = build(hand)
+    chain = chain_of(model)
+    f = figures_of(chain, start(chain))
+    return _Context(hand, chain, f.config_dof > f.object_dof)
+
+
+def _normalised(hand: HandSpec, twist) -> tuple[np.ndarray, np.ndarray, bool]:
+    """``(palm twist, scaled twist, is rotation)`` with a unit rotation or unit translation."""
+    xi = np.asarray(twist, dtype=float).reshape(6)
+    w = np.linalg.norm(xi[:3])
+    if w > ZERO_ROTATION:
+        palm = xi / w
+        scaled = palm.copy()
+        scaled[3:] /= hand.length_scale()
+        return palm, scaled, True
+    v = np.linalg.norm(xi[3:])
+    if v <= ZERO_ROTATION:
+        raise HandsearchError(f"{hand.source}: a range needs a non-zero twist, got {xi.tolist()}")
+    palm = xi / v
+    return palm, palm.copy(), False
+
+
+def _baseline(ctx: _Context, scaled: np.ndarray) -> Baseline:
+    """The smallest dimensions among the reference and one short step each way (generic)."""
+    chain = ctx.chain
+    s0 = start(chain)
+    figs = [figures_of(chain, s0)]
+    for sense in (1.0, -1.0):
+        th, _ = trial(chain, s0, sense * scaled, 1e-3)
+        if th is not None:
+            figs.append(figures_of(chain, carry(chain, s0, th, 1e-3)))
+    return Baseline(min(f.config_dof for f in figs), min(f.object_dof for f in figs),
+                    min(f.uncontrollable_dof for f in figs))
+
+
+def _witness(chain: Chain, state: State) -> dict[str, float]:
+    """Joint values at a state: degrees for rotations, the hand's length unit for slides
+    (coordinates inside a spherical joint are left out)."""
+    out = {}
+    names = chain.model.names
+    for k in chain.joints:
+        if chain.anchor[k] != k or (k + 1 < chain.n and chain.anchor[k + 1] == k):
+            continue
+        v = state.theta[k]
+        out[names[k]] = float(np.degrees(v)) if chain.rotation[k] else float(v * chain.model.scale)
+    return out
+
+
+def _one_sense(ctx: _Context, palm: np.ndarray, scaled: np.ndarray, sense: float, cap: float, tol: float,
+               base: Baseline) -> tuple[State, Stop]:
+    chain = ctx.chain
+    out = follow(chain, sense * scaled, sense * palm, cap, tol, base)
+    if ctx.idle and len(chain.limited):  # never worse than minimum norm: keep the longer
+        other = follow(chain, sense * scaled, sense * palm, cap, tol, base, gain=LIMIT_BIAS)
+        if other[0].t > out[0].t:
+            out = other
+    return out
+
+
+def _range(ctx: _Context, twist, label: str, cap: float | None) -> Range:
+    hand, chain = ctx.hand, ctx.chain
+    palm, scaled, rot = _normalised(hand, twist)
+    L = chain.model.scale
+    if cap is None:
+        cap_s = np.pi if rot else 1.0
+    else:
+        cap_s = np.radians(cap) if rot else cap / L
+    tol = ANGLE_TOL if rot else LENGTH_TOL
+    base = _baseline(ctx, scaled)
+    ends, wit, val = {}, {}, {}
+    f0 = figures_of(chain, start(chain))
+    unc0 = (f0.uncontrollable_dof == base.uncontrollable_dof and f0.uncontrollable_dof
+            and linalg.overlap_dim(palm[None], f0.uncontrollable_twists, L))
+    for key, sense in (("minus", -1.0), ("plus", 1.0)):
+        if unc0:
+            st, stop = start(chain), Stop("uncontrollable")
+        else:
+            st, stop = _one_sense(ctx, palm, scaled, sense, cap_s, tol, base)
+        joint = None if stop.coordinate is None else chain.model.names[stop.coordinate]
+        ends[key] = End(stop.reason, joint, stop.bound)
+        wit[key] = _witness(chain, st)
+        t = st.t if rot is False else np.degrees(st.t)
+        val[key] = sense * (t * L if not rot else t)
+    unit = "deg" if rot else hand.units
+    return Range(label, unit, float(min(val["minus"], 0.0)) + 0.0, float(max(val["plus"], 0.0)), ends, wit)
+
+
+def range_of(hand: HandSpec, twist, *, cap: float | None = None, label: str = "ξ") -> Range:
+    """The range of the object motion ``exp(t·twist)`` (palm frame and units, ``(ω, v)``).
+
+    ``twist`` is normalised (unit rotation, or unit translation); ``cap`` bounds ``|t|``
+    (degrees for a rotation, the hand's length unit for a translation; default 180° or
+    the hand's length scale).
+
+    >>> from handsearch.model.handfile import load_hand
+    >>> hand = load_hand("search_spaces/hands/2F-2RR.yaml")
+    >>> r = range_of(hand, [0, 0, 0, 0, 0, 1], cap=5, label="T(z)")
+    >>> round(r.minus, 6), str(r.ends["minus"]), str(r.ends["plus"])
+    (-5.0, 'cap', 'reach')
+    """
+    return _range(_context(hand), twist, label, cap)
+
+
+def primitive_ranges(hand: HandSpec, names: Iterable[str] | None = None, *, seed: int = 0,
+                     workspace: bool = True) -> dict[str, PrimitiveRange]:
+    """The ranges of library primitives: ``names`` (each always reported; where the object
+    cannot move along it, range 0 with the reason), or every library primitive the hand
+    meets (every generator moves).  ``seed`` is kept for the workspace's sampling rules
+    (the continuation itself is deterministic); ``workspace`` False skips the workspaces.
+    """
+    wanted = list(LIBRARY) if names is None else list(names)
+    unknown = [n for n in wanted if n not in LIBRARY]
+    if unknown:
+        raise HandsearchError(f"unknown primitive '{unknown[0]}' (library: {', '.join(LIBRARY)})")
+    ctx = _context(hand)
+    out = {}
+    for name in wanted:
+        gens = _primitive_generators(hand, name)
+        rs = tuple(_range(ctx, xi, label, None) for label, xi in gens.items())
+        met = all(r.extent > 0 for r in rs)
+        ws = None
+        if len(rs) > 1 and workspace:
+            ws = workspace_of(ctx.chain, hand, gens, rs, met)
+        if names is None and not met:
+            continue
+        out[name] = PrimitiveRange(name, rs, ws, met)
+    return out
+
+
+# ------------------------------------------------------------------------------- JSON
+def _range_json(r: Range) -> dict:
+    return {
+        "unit": r.unit,
+        "minus": round(r.minus, 6) + 0.0,
+        "plus": round(r.plus, 6) + 0.0,
+        "ends": {k: {"reason": e.reason, "joint": e.joint, "bound": e.bound} for k, e in r.ends.items()},
+        "witness": {k: {j: round(v, 9) + 0.0 for j, v in w.items()} for k, w in r.witness.items()},
+    }
+
+
+def to_json(ranges: dict[str, PrimitiveRange]) -> dict:
+    """``{"ranges": {NAME: ...}}``: a one-parameter primitive's range fields at its top, a
+    multi-dimensional one's generators under ``"generators"`` and its ``"workspace"``."""
+    out = {}
+    for name, p in ranges.items():
+        if p.workspace is None and len(p.generators) == 1:
+            d = {"generator": p.generators[0].generator, **_range_json(p.generators[0])}
+        else:
+            d = {"generators": [{"generator": g.generator, **_range_json(g)} for g in p.generators]}
+            if p.workspace is not None:
+                d["workspace"] = {"value": p.workspace.value, "unit": p.workspace.unit, "grid": p.workspace.grid}
+        d["met"] = p.met
+        out[name] = d
+    return {"ranges": out}
