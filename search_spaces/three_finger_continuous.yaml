@@ -10,7 +10,7 @@
 # in degrees, range_lift in mm: t+ - t- of the judge's continuation); so the search has
 # something to optimise in the lengths, tilts and placements beyond the topology.
 name: three_finger_continuous
-description: Three fingers, continuous lengths, axis tilts, contact height and palm radius -- reorient and twist with 6 motors.
+description: Three fingers, continuous lengths, axis tilts, contact height and palm radius, joint limits -- reorient and twist with 6 motors, and how far can the object twist and lift?
 units: mm
 fingers: 3
 palm:

@@ -22,6 +22,7 @@ from handsearch.report import view3d
 from handsearch.report.tables import (
     MARKS,
     MD_ROWS,
+    RANGE_LEGEND,
     answer_lines,
     configurations,
     default_of,
@@ -30,6 +31,7 @@ from handsearch.report.tables import (
     primitive_names,
     primitive_states,
     provisional,
+    range_shown,
     rows_line,
     rule_sentence,
     stage_legend,
@@ -206,7 +208,7 @@ def _draw_ranges(out: Path, details: list[dict]) -> None:
             continue
         rel = f"figures/ranges-rank-{int(d['rank']):04d}.png"
         if draw_range_ends(load_hand(hand_file), d["range_results"], Path(out) / rel,
-                           f"#{d['rank']} {d['key']}: reference and the ends of its ranges"):
+                           f"#{d['rank']}: the reference pose and the ends of its ranges"):
             d["range_figure"] = rel
 
 
@@ -283,7 +285,8 @@ def _legend(df: pd.DataFrame, seed) -> str:
         "<li><b>provisional</b>: not verified, yet ranked above a verified row; its screen figures are upper "
         "bounds, so it may fall when judged.</li>"
         "<li><b>not analysed</b>: the motion is analysed for the top rows only (stage full).</li>"
-        f"<li>{html.escape(how_checked(seed))}</li>"
+        + (f"<li><b>range</b> columns: {html.escape(RANGE_LEGEND)}.</li>" if range_shown(df) else "")
+        + f"<li>{html.escape(how_checked(seed))}</li>"
         "</ul></div>"
     )
 

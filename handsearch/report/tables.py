@@ -148,6 +148,13 @@ def _motion_text(r) -> str:
     return m if stage == "full" and m else "not analysed"
 
 
+#: what a table's range columns are (the legend of ranked.md and report.html)
+RANGE_LEGEND = ("how far the object goes along each primitive within the joint limits, t₋ … t₊ (degrees for "
+                "rotations, the space's length unit for translations), from the judge's full-precision "
+                "continuation, or the same engine for a search's trial; 'not computed': a row the judge has not "
+                "seen (an enumeration computes ranges for judged rows only)")
+
+
 def range_shown(df: pd.DataFrame) -> list[str]:
     """The range columns a table shows (``range_<p>`` and ``workspace_<p>``; their
     ``_minus``/``_plus`` columns are shown inside the ``range_<p>`` cell)."""
@@ -160,15 +167,20 @@ def _range_header(c: str) -> str:
 
 
 def _range_cell(r, c: str) -> str:
-    """``−12.5 … +30.1`` (a range: its ends), the workspace's value; ``not computed`` where
-    the row has none (an enumeration's rows below the judged ones)."""
+    """``−12.5 … +30.1`` (a range: its ends; ``°`` for a rotation, else the space's length
+    unit), the workspace's value; ``not computed`` where the row has none (an enumeration's
+    rows the judge has not seen)."""
     v = r.get(c)
     if v is None or (isinstance(v, float) and not np.isfinite(v)) or str(v) == "":
         return "not computed"
     if c.startswith("workspace_"):
         return f"{float(v):.4g}"
+    from handsearch.algebra.library import LIBRARY
+
+    lib = LIBRARY.get(c[len("range_"):])
+    u = "°" if lib is not None and lib.motion.startswith("R(") else ""
     lo, hi = float(r.get(f"{c}_minus")), float(r.get(f"{c}_plus"))
-    return f"{lo:+.4g} … {hi:+.4g}".replace("-", "−")
+    return f"{lo:+.4g}{u} … {hi:+.4g}{u}".replace("-", "−")
 
 
 def display_rows(df: pd.DataFrame, rows: int = MD_ROWS, details=(),
@@ -365,6 +377,8 @@ def _legend_lines(df: pd.DataFrame, cells: list[list[str]]) -> list[str]:
               ("- provisional: not verified, yet ranked above a verified row (its screen figures may fall when "
               "judged)"),
               "- not analysed: the motion is analysed for the top rows only (stage full)"]
+    if range_shown(df):
+        lines.append(f"- range columns: {RANGE_LEGEND}")
     return lines
 
 

@@ -50,3 +50,17 @@ def test_range_figure_is_written_and_lines_name_the_ends(planar, tmp_path):
     lines = range_lines(ranges)
     assert lines[0].startswith("lift  ") and "mm" in lines[0] and "(ends: " in lines[0]
     assert not draw_range_ends(hand, {"twist": {**ranges["lift"], "minus": 0.0, "plus": 0.0}}, tmp_path / "n.png")
+
+
+def test_search_report_shows_the_ranges_and_their_drawings(tmp_path):
+    from handsearch.design.search import search
+
+    search("search_spaces/two_finger_continuous.yaml", trials=6, seed=5, out=tmp_path, top=2)
+    page = (tmp_path / "report.html").read_text(encoding="utf-8")
+    md = (tmp_path / "ranked.md").read_text(encoding="utf-8")
+    assert "lift range" in md and "range columns:" in md
+    assert "lift range" in page and "how far it goes" in page
+    drawn = sorted(p.name for p in (tmp_path / "figures").glob("ranges-rank-*.png"))
+    assert drawn  # rank 1 of this run moves: it is drawn at the ends of its ranges
+    for name in drawn:
+        assert f"figures/{name}" in page
