@@ -24,7 +24,7 @@ finger:
   length: 40
   contact: {radius: 15, height: 60}
   limits:
-    R: [-90, 45]
+    R: [-90, 90]
     P: [-10, 10]
     topologies: {PRR: [[-5, 5], null, [-30, 30]]}
 primitives: [twist, lift]
@@ -35,23 +35,23 @@ primitives: [twist, lift]
 def test_limits_per_kind_and_per_topology():
     fo = loads(TWO_RR, "rr.yaml").finger_options[0]
     rr = fo.joint_limits("RR")
-    assert rr == ((math.radians(-90), math.radians(45)),) * 2
+    assert rr == ((math.radians(-90), math.radians(90)),) * 2
     prr = fo.joint_limits("PRR")
     assert prr[0] == (Fraction(-5), Fraction(5)) and prr[1] is None
     assert prr[2] == pytest.approx((math.radians(-30), math.radians(30)))
 
 
 def test_no_limits_means_unlimited():
-    fo = loads(TWO_RR.replace("  limits:\n    R: [-90, 45]\n    P: [-10, 10]\n"
+    fo = loads(TWO_RR.replace("  limits:\n    R: [-90, 90]\n    P: [-10, 10]\n"
                               "    topologies: {PRR: [[-5, 5], null, [-30, 30]]}\n", ""), "rr.yaml").finger_options[0]
     assert fo.limits == () and fo.joint_limits("RR") is None
 
 
 def test_topology_override_by_kind_keeps_other_defaults():
-    text = TWO_RR.replace("topologies: {PRR: [[-5, 5], null, [-30, 30]]}", "topologies: {PRR: {P: [-2, 3]}}")
+    text = TWO_RR.replace("topologies: {PRR: [[-5, 5], null, [-30, 30]]}", "topologies: {PRR: {P: [-3, 3]}}")
     prr = loads(text, "rr.yaml").finger_options[0].joint_limits("PRR")
-    assert prr[0] == (Fraction(-2), Fraction(3))
-    assert prr[1] == prr[2] == (math.radians(-90), math.radians(45))
+    assert prr[0] == (Fraction(-3), Fraction(3))
+    assert prr[1] == prr[2] == (math.radians(-90), math.radians(90))
 
 
 def test_u_joint_limits_per_rotation():
@@ -60,12 +60,13 @@ def test_u_joint_limits_per_rotation():
     lim = loads(text, "u.yaml").finger_options[0].joint_limits("UR")
     assert lim[0][0] == pytest.approx((math.radians(-60), math.radians(60)))
     assert lim[0][1] == pytest.approx((math.radians(-30), math.radians(30)))
-    assert lim[1] == (math.radians(-90), math.radians(45))
+    assert lim[1] == (math.radians(-90), math.radians(90))
 
 
 @pytest.mark.parametrize("limits, key, rule", [
     ("{R: [10, 90]}", "finger.limits.R", "lower <= 0 <= upper"),
-    ("{R: [-400, 90]}", "finger.limits.R", "within +-360 degrees"),
+    ("{R: [-90, 45]}", "finger.limits.R", "must be symmetric, [-a, a]"),
+    ("{R: [-400, 400]}", "finger.limits.R", "within +-360 degrees"),
     ("{R: 90}", "finger.limits.R", "must be [lower, upper] in degrees"),
     ("{Q: [-1, 1]}", "finger.limits.Q", "unknown key"),
     ("{U: [-1, 1]}", "finger.limits.U", "one pair per rotation"),
@@ -104,7 +105,7 @@ def test_ranked_hand_files_write_the_limits(tmp_path):
     assert main(["enumerate", str(space), "--out", str(tmp_path / "out"), "--no-progress", "--top", "2"]) == 0
     hand = load_hand(tmp_path / "out" / "hands" / "rank-0001.yaml")
     got = [j.limits for f in hand.fingers for j in f.joints]
-    assert got and all(lim == pytest.approx((math.radians(-90), math.radians(45))) for lim in got)
+    assert got and all(lim == pytest.approx((math.radians(-90), math.radians(90))) for lim in got)
 
 
 # ------------------------------------------------------------ primitives with a range
@@ -276,3 +277,15 @@ def test_enumerate_ranks_by_range_among_judged_rows_and_says_not_computed(tmp_pa
     assert top == sorted(top, reverse=True)
     md = (out / "ranked.md").read_text(encoding="utf-8")
     assert "lift range" in md and ("not computed" in md or judged.all())
+
+
+def test_a_symmetry_that_turns_a_ranked_range_end_is_not_used():
+    """Ranked by the upper end of twist, a palm mirror (which turns twist's sense and so swaps
+    its ends) no longer merges layouts; ranked by the extent, it does."""
+    base = TWO_RR.replace("[RR, PRR]", "[RR]").replace("    topologies: {PRR: [[-5, 5], null, [-30, 30]]}\n", "")
+    by_extent = layouts.catalog(loads(base + "rank_by: [-range_twist]\n", "a.yaml"))
+    by_end = layouts.catalog(loads(base + "rank_by: [-range_twist_plus]\n", "b.yaml"))
+    lift_end = layouts.catalog(loads(base + "rank_by: [-range_lift_plus]\n", "c.yaml"))
+    mirrors = {s.name for s in by_extent.symmetries if np.linalg.det(s.matrix) < 0}
+    assert mirrors and not {s.name for s in by_end.symmetries} & mirrors
+    assert {s.name for s in lift_end.symmetries} == {s.name for s in by_extent.symmetries}  # lift keeps its sense

@@ -63,15 +63,20 @@ def _maps_set(M: np.ndarray, pts: np.ndarray) -> np.ndarray | None:
 
 
 def _fixes_primitives(M: np.ndarray, space: Space, L: float) -> bool:
-    """Every primitive's algebra is mapped onto itself by ``M`` (twists: ω → det·Mω, v → Mv)."""
+    """Every primitive's algebra is mapped onto itself by ``M`` (twists: ω → det·Mω, v → Mv),
+    and each primitive whose range ends the space uses (``Space.sensed_primitives``) keeps
+    its sense (its generator maps to itself, not to its opposite)."""
     if not space.primitives:
         return True
     det = float(np.linalg.det(M))
-    for a in prim.primitive_bases(space.primitives, space.reference):
+    sensed = set(space.sensed_primitives())
+    for p, a in zip(space.primitives, prim.primitive_bases(space.primitives, space.reference)):
         if a is None:  # unparsable here: be safe, keep only the identity
             return False
         b = np.hstack([det * a[:, :3] @ M.T, a[:, 3:] @ M.T])
         if linalg.overlap_dim(a, b, L) != linalg.scaled_rank(a, L):
+            return False
+        if p.name in sensed and not np.allclose(a, b, atol=1e-9 * L):  # it would swap the range's ends
             return False
     return True
 

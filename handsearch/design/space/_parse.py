@@ -339,6 +339,11 @@ def _limit_pair(v: Any, kind: str, src: str, key: str) -> tuple[Num, Num] | tupl
     lo, hi = (parse_number(x, src, f"{key}[{i}]") for i, x in enumerate(v))
     if not lo <= 0 <= hi:
         raise SpecError(src, key, f"{rule}, got {show(v)}")
+    if lo != -hi:
+        # a generated joint's axis sense is arbitrary (x and -x give one design; a palm mirror
+        # turns a rotation's sense), so only a travel the same both ways means one thing
+        raise SpecError(src, key, f"must be symmetric, [-a, a] (a generated joint's axis sense is arbitrary), "
+                        f"got {show(v)}")
     if kind == "P":
         return lo, hi
     if max(-lo, hi) > MAX_ROTATION_LIMIT:

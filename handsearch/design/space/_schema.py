@@ -288,6 +288,14 @@ class Space:
                       and (p.min_workspace is not None or f"workspace_{p.name}" in used))
         return one, multi
 
+    def sensed_primitives(self) -> tuple[str, ...]:
+        """The primitives whose range *ends* (``range_<p>_minus``, ``range_<p>_plus``) this space
+        ranks, optimises or constrains: a palm symmetry that turns such a primitive's sense
+        (a mirror turns ``twist``; a half turn, ``slide_x``) would swap the ends, so it
+        does not dedupe layouts here (:mod:`handsearch.design.layouts`)."""
+        used = {k.column for k in (*self.rank_by, *self.objectives)} | {c for _, c, _, _ in self.constraints.ranges}
+        return tuple(p.name for p in self.primitives if {f"range_{p.name}_minus", f"range_{p.name}_plus"} & used)
+
     def range_columns(self) -> tuple[str, ...]:
         """The range columns of this space's tables (:meth:`range_needs`; empty: none)."""
         one, multi = self.range_needs()
