@@ -226,12 +226,11 @@ def test_judge_ranges_are_the_engines():
 
 # ------------------------------------------------------- search trials and enumeration
 def test_search_trials_carry_the_ranges_and_the_judge_confirms_them(tmp_path):
-    from handsearch.engine.ranges import primitive_ranges
-
     from handsearch.design.search import search
     from handsearch.design.search._study import fixed_layout, params_by_key
     from handsearch.design.search.params import layout_catalog, search_plan
     from handsearch.design.space import load_space
+    from handsearch.engine.ranges import primitive_ranges
 
     res = search("search_spaces/two_finger_continuous.yaml", trials=8, seed=3, out=tmp_path, top=2, report=False)
     df = res.table

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from handsearch.engine.ranges import basic_generators, primitive_ranges, to_json
 
 from handsearch.core import screws
+from handsearch.engine.ranges import basic_generators, primitive_ranges, to_json
 from handsearch.model.handfile import load_hand
 from handsearch.report.html import range_lines
 from handsearch.report.range_drawings import draw_range_ends, end_poses, pose_at
