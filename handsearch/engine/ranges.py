@@ -41,7 +41,7 @@ from handsearch.core import linalg, screws
 from handsearch.core.tolerances import ZERO_ROTATION
 from handsearch.engine._numeric.model import build
 from handsearch.engine._ranges.chain import Chain, State, carry, chain_of, start
-from handsearch.engine._ranges.path import Baseline, Stop, figures_of, follow, trial
+from handsearch.engine._ranges.path import Baseline, Stop, baseline, figures_of, follow, trial
 from handsearch.engine._ranges.types import End, PrimitiveRange, Range, Workspace
 from handsearch.engine._ranges.workspace import workspace_of
 from handsearch.errors import HandsearchError
@@ -130,16 +130,15 @@ def _normalised(hand: HandSpec, twist) -> tuple[np.ndarray, np.ndarray, bool]:
 
 
 def _baseline(ctx: _Context, scaled: np.ndarray) -> Baseline:
-    """The smallest dimensions among the reference and one short step each way (generic)."""
+    """The generic figures: over the reference and one short step each way."""
     chain = ctx.chain
     s0 = start(chain)
-    figs = [figures_of(chain, s0)]
+    states = [s0]
     for sense in (1.0, -1.0):
         th, _ = trial(chain, s0, sense * scaled, 1e-3)
         if th is not None:
-            figs.append(figures_of(chain, carry(chain, s0, th, 1e-3)))
-    return Baseline(min(f.config_dof for f in figs), min(f.object_dof for f in figs),
-                    min(f.uncontrollable_dof for f in figs))
+            states.append(carry(chain, s0, th, 1e-3))
+    return baseline(chain, states)
 
 
 def _witness(chain: Chain, state: State) -> dict[str, float]:
@@ -223,9 +222,13 @@ def primitive_ranges(hand: HandSpec, names: Iterable[str] | None = None, *, seed
         raise HandsearchError(f"unknown primitive '{unknown[0]}' (library: {', '.join(LIBRARY)})")
     ctx = _context(hand)
     out = {}
+    done: dict[str, Range] = {}  # a basic motion shared by several primitives is followed once
     for name in wanted:
         gens = _primitive_generators(hand, name)
-        rs = tuple(_range(ctx, xi, label, None) for label, xi in gens.items())
+        for label, xi in gens.items():
+            if label not in done:
+                done[label] = _range(ctx, xi, label, None)
+        rs = tuple(done[label] for label in gens)
         met = all(r.extent > 0 for r in rs)
         ws = None
         if len(rs) > 1 and workspace:

@@ -18,17 +18,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from handsearch.core import linalg, screws
+from handsearch.core.tolerances import RANK_TOL
 from handsearch.engine._numeric.figures import Figures, figures_at
 from handsearch.engine._numeric.model import Config
 from handsearch.engine._ranges.chain import Chain, State, carry, current_model, newton, start, step_system
 
-__all__ = ["MAX_JOINT_STEP", "Baseline", "Stop", "figures_of", "follow"]
+__all__ = ["MAX_JOINT_STEP", "Baseline", "Stop", "baseline", "conditioning", "figures_of", "follow"]
 
 MAX_JOINT_STEP = 0.15  #: largest change of one coordinate in one step (radians, lengths / L)
 CORRECTOR_RATIO = 0.25  #: Newton's correction may be at most this share of the predictor
 FIRST_STEP = 0.02  #: first step (radians or lengths / L)
 MAX_STEP = 0.1  #: largest step
 GROW = 1.6  #: growth of the step after a quick success
+DIP = 0.1  #: a local minimum of the conditioning below this is examined for a singular crossing
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,11 +44,55 @@ class Stop:
 
 @dataclass(frozen=True, slots=True)
 class Baseline:
-    """The generic dimensions along the path (the smallest met near the reference)."""
+    """The generic dimensions along the path (the smallest met near the reference) and the
+    generic ranks of the limbs' Jacobians and of the closure Jacobian (the largest)."""
 
     config_dof: int
     object_dof: int
     uncontrollable_dof: int
+    ranks: tuple[int, ...] = ()  #: per limb, then the closure Jacobian's
+
+
+def _jacobians(chain: Chain, state: State) -> list[np.ndarray]:
+    """Each limb's Jacobian at ``state`` (its current twists, as columns), then the closure
+    Jacobian over ``(θ, δ)``."""
+    out = [state.twists[i, : len(t)].T for i, t in enumerate(chain.model.limbs)]
+    A, _ = step_system(chain, state.twists, np.zeros(chain.n), np.eye(4))
+    obj = np.zeros((A.shape[0], 6))
+    for i in range(chain.m):
+        obj[6 * i : 6 * i + 6] = -np.eye(6)
+    out.append(np.hstack([A, obj]))
+    return out
+
+
+def _ranks(chain: Chain, state: State) -> tuple[int, ...]:
+    out = []
+    for J in _jacobians(chain, state):
+        sv = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
+        out.append(int(np.sum(sv > RANK_TOL * max(1.0, sv[0] if sv.size else 0.0))))
+    return tuple(out)
+
+
+def baseline(chain: Chain, states) -> Baseline:
+    """The generic figures over a few states near the reference (dimensions: the smallest;
+    ranks: the largest)."""
+    figs = [figures_of(chain, s) for s in states]
+    ranks = np.max([_ranks(chain, s) for s in states], axis=0)
+    return Baseline(min(f.config_dof for f in figs), min(f.object_dof for f in figs),
+                    min(f.uncontrollable_dof for f in figs), tuple(int(r) for r in ranks))
+
+
+def conditioning(chain: Chain, state: State, base: Baseline) -> float:
+    """The smallest relative singular value ``σ_r / σ_1`` at the generic rank ``r`` of each
+    limb's Jacobian and of the closure Jacobian: 0 where one loses rank (a finger straight
+    or folded, limbs whose twists fall dependent)."""
+    worst = 1.0
+    for J, r in zip(_jacobians(chain, state), base.ranks):
+        if r == 0 or not J.size:
+            continue
+        sv = np.linalg.svd(J, compute_uv=False)
+        worst = min(worst, float(sv[r - 1] / max(sv[0], 1e-300)) if r <= len(sv) else 0.0)
+    return worst
 
 
 def figures_of(chain: Chain, state: State) -> Figures:
@@ -132,17 +178,58 @@ def _failure(chain: Chain, state: State, twist: np.ndarray, tol: float) -> Stop:
     return Stop("reach")
 
 
-def follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray, cap: float, tol: float, base: Baseline | None,
-           gain: float = 0.0, state: State | None = None) -> tuple[State, Stop]:
-    """Follow ``exp(t·twist)`` (scaled, sense included) from ``state`` (default: the reference)
-    while the path holds, up to ``cap``: the last state on the path and why it ends.
+def _advance(chain: Chain, s0: State, twist: np.ndarray, t: float, tol: float, gain: float) -> State | None:
+    """The state at parameter ``t`` on the path from ``s0`` (no control checks), or None."""
+    if t <= s0.t:
+        return s0
+    st, stop = follow(chain, twist, None, t, tol, None, gain, s0)
+    return st if stop.reason == "cap" else None
 
-    ``base`` None skips the control checks; ``xi_palm`` is the twist in palm units (for the
-    uncontrollable test).
+
+def _crossing(chain: Chain, s0: State, t1: float, twist: np.ndarray, tol: float, gain: float,
+              base: Baseline, mu0: float, mu1: float) -> float | None:
+    """Where the path from ``s0`` crosses a singular configuration before ``t1``, or None
+    (``mu0``, ``mu1``: the conditioning at both ends).
+
+    A ternary search narrows the conditioning's minimum to a bracket of ``tol / 8``.  Where
+    the path crosses (or touches) the singular set the conditioning is ``~ a·|t − t*|``, so
+    the minimum found is below ``4·a·width`` (``a`` estimated from the ends); beside it, the
+    minimum levels off at a positive value.
+    """
+    a, b = s0.t, t1
+    best = (np.inf, a)
+    while b - a > tol / 8:
+        m1, m2 = a + (b - a) / 3, b - (b - a) / 3
+        mu = []
+        for m in (m1, m2):
+            st = _advance(chain, s0, twist, m, tol / 64, gain)
+            mu.append(np.inf if st is None else conditioning(chain, st, base))
+        if not np.isfinite(min(mu)):
+            return None
+        if mu[0] <= mu[1]:
+            b = m2
+            best = min(best, (mu[0], m1))
+        else:
+            a = m1
+            best = min(best, (mu[1], m2))
+    slope = (mu0 + mu1) / max(t1 - s0.t, 1e-300)
+    return best[1] if best[0] <= 4 * slope * (b - a) else None
+
+
+def follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: float, tol: float,
+           base: Baseline | None, gain: float = 0.0, state: State | None = None) -> tuple[State, Stop]:
+    """Follow ``exp(t·twist)`` (scaled, sense included) from ``state`` (default: the reference)
+    while the path holds, up to parameter ``cap``: the last state on the path and why it ends.
+
+    ``base`` None skips the control checks and the search for singular crossings;
+    ``xi_palm`` is the twist in palm units (for the uncontrollable test).
     """
     state = start(chain) if state is None else state
     h = FIRST_STEP
     near = False  # an event was seen: advance by bisection from now on
+    hist: list[tuple[State, float]] = []
+    if base is not None:
+        hist.append((state, conditioning(chain, state, base)))
     while True:
         left = cap - state.t
         if left <= 1e-12:
@@ -160,6 +247,15 @@ def follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray, cap: float, tol
                 cand = carry(chain, state, theta, state.t + hh)
                 stop = None if base is None else control_stop(chain, cand, xi_palm, base)
         if not failed and stop is None:
+            if base is not None:
+                mu = conditioning(chain, cand, base)
+                if len(hist) >= 2 and hist[-1][1] < min(hist[-2][1], mu) and hist[-1][1] < DIP:
+                    s0 = hist[-2][0]
+                    t_star = _crossing(chain, s0, cand.t, twist, tol, gain, base, hist[-2][1], mu)
+                    if t_star is not None:
+                        before = _advance(chain, s0, twist, max(s0.t, t_star - tol / 4), tol / 64, gain)
+                        return (before or s0), Stop("singular")
+                hist = [*hist[-1:], (cand, mu)]
             state = cand
             if not near and it <= 3:
                 h = min(hh * GROW, MAX_STEP)

@@ -3,12 +3,12 @@
 The primitive's own coordinates are its generators' parameters (:func:`pose`): translations
 ``p`` along its ``T(·)`` generators (the hand's length unit) and exponential coordinates
 ``ω`` of the rotation about O along its ``R(O, ·)`` generators (degrees), the object at
-``T(p)·R_O(ω)``.  The grid is centred on the reference, :func:`cells_per_axis` cells a
-coordinate (odd, at most :data:`MAX_CELLS` in all), spanning ±1.25 times the coordinate's
-largest one-parameter range.  A cell is reached when the path from a reached face
-neighbour to it (the screw motion between the two poses, :func:`~.path.follow`) holds:
-contacts kept, joints inside their limits, control kept.  The flood fill starts at the
-reference cell; the measure is the number of cells reached times a cell's size, in
+``T(p)·R_O(ω)``.  The grid has :func:`cells_per_axis` nodes a coordinate (odd, at most
+:data:`MAX_CELLS` in all), the reference one of them, spread evenly on each side of it to
+:data:`MARGIN` times that sense's one-parameter range (:func:`axis_nodes`).  A node is
+reached when the path from a reached face neighbour to it (the screw motion between the two
+poses, :func:`~.path.follow`) holds: contacts kept, joints inside their limits, control kept.
+The flood fill starts at the reference node; the measure is the sum of the cells of the nodes reached, in
 ``mm^a*deg^b`` (lengths and angles kept apart).
 """
 
@@ -20,13 +20,13 @@ import numpy as np
 
 from handsearch.core import screws
 from handsearch.engine._ranges.chain import Chain, State, start
-from handsearch.engine._ranges.path import Baseline, figures_of, follow
+from handsearch.engine._ranges.path import baseline, follow
 from handsearch.engine._ranges.types import Workspace
 
-__all__ = ["MARGIN", "MAX_CELLS", "cells_per_axis", "pose", "workspace_of"]
+__all__ = ["MARGIN", "MAX_CELLS", "axis_nodes", "cells_per_axis", "pose", "workspace_of"]
 
 MAX_CELLS = 1000  #: the grid has at most this many cells
-MARGIN = 1.25  #: the grid spans ± this times each coordinate's largest one-parameter range
+MARGIN = 1.25  #: the grid spans this times each sense's one-parameter range
 _MAX_PER_AXIS = 13
 
 
@@ -71,7 +71,26 @@ def _unit(labels: list[str], length: str) -> str:
     return "*".join(parts)
 
 
-def workspace_of(chain: Chain, hand, gens: dict[str, np.ndarray], ranges, met: bool):
+def axis_nodes(minus: float, plus: float, half: int) -> tuple[np.ndarray, np.ndarray]:
+    """Grid nodes of one coordinate (index ``-half … half``: ``MARGIN·minus`` to ``MARGIN·plus``,
+    evenly on each side of 0) and the width each node stands for (half-way to its neighbours;
+    a side of extent 0 has no nodes).
+
+    >>> x, w = axis_nodes(-2.0, 4.0, 2)
+    >>> x.tolist(), w.tolist()
+    ([-2.5, -1.25, 0.0, 2.5, 5.0], [1.25, 1.25, 1.875, 2.5, 2.5])
+    """
+    neg = np.array([MARGIN * minus * i / half for i in range(half, 0, -1)]) if minus < 0 else np.zeros(0)
+    pos = np.array([MARGIN * plus * i / half for i in range(1, half + 1)]) if plus > 0 else np.zeros(0)
+    x = np.concatenate([neg, [0.0], pos])
+    dn = MARGIN * -minus / half
+    dp = MARGIN * plus / half
+    ext = np.concatenate([[x[0] - dn], x, [x[-1] + dp]])
+    w = (ext[2:] - ext[:-2]) / 2
+    return x, w
+
+
+def workspace_of(chain: Chain, hand, gens: dict[str, np.ndarray], ranges, met: bool) -> Workspace:
     """The :class:`~handsearch.engine.ranges.Workspace` of a primitive with generators ``gens``
     (palm twists by label) and their one-parameter ``ranges``."""
     labels = list(gens)
@@ -80,21 +99,22 @@ def workspace_of(chain: Chain, hand, gens: dict[str, np.ndarray], ranges, met: b
     n = cells_per_axis(len(labels))
     half = n // 2
     rot = [not lab.startswith("T") for lab in labels]
-    span = [MARGIN * max(-r.minus, r.plus) for r in ranges]  # degrees or lengths
-    step = [s / half if half else 0.0 for s in span]
+    axes = [axis_nodes(r.minus, r.plus, half) for r in ranges]  # degrees or lengths
     grid = {"coordinates": labels, "units": ["deg" if r else hand.units for r in rot],
-            "cells_per_axis": n, "step": [round(s, 9) for s in step],
-            "bounds": [[round(-s, 9), round(s, 9)] for s in span]}
-    if not met or not all(step):
+            "cells_per_axis": n, "bounds": [[round(MARGIN * r.minus, 9) + 0.0, round(MARGIN * r.plus, 9) + 0.0]
+                                            for r in ranges],
+            "rule": f"nodes evenly from 0 to {MARGIN} times each sense's one-parameter range, "
+                    f"{half} a side; a node stands for half-way to its neighbours"}
+    if not met:
         return Workspace(0.0, unit, {**grid, "reached": 0})
-    f0 = figures_of(chain, start(chain))
-    base = Baseline(f0.config_dof, f0.object_dof, f0.uncontrollable_dof)
-    phys = np.array([np.radians(s) if r else s for s, r in zip(step, rot)])  # radians, palm lengths
+    zero = [int(np.flatnonzero(x == 0.0)[0]) for x, _ in axes]
+    phys = [np.radians(x) if r else x for (x, _), r in zip(axes, rot)]  # radians, palm lengths
+    base = baseline(chain, [start(chain)])
 
     def at(idx) -> np.ndarray:
-        return pose(labels, gens, np.array(idx) * phys, L)
+        return pose(labels, gens, np.array([phys[k][i] for k, i in enumerate(idx)]), L)
 
-    origin = (0,) * len(labels)
+    origin = tuple(zero)
     seen: dict[tuple, State] = {origin: start(chain)}
     todo = deque([origin])
     while todo:
@@ -106,17 +126,16 @@ def workspace_of(chain: Chain, hand, gens: dict[str, np.ndarray], ranges, met: b
                 nb = list(cell)
                 nb[k] += d
                 nb = tuple(nb)
-                if abs(nb[k]) > half or nb in seen:
+                if not 0 <= nb[k] < len(axes[k][0]) or nb in seen:
                     continue
-                D = at(nb) @ screws.inv(g)
-                xi = screws.log6(D)
+                xi = screws.log6(at(nb) @ screws.inv(g))
                 size = float(np.linalg.norm(xi))
                 palm = xi.copy()
                 palm[3:] *= L
-                end, stop = follow(chain, xi / size, palm, size, size * 1e-3, base,
+                end, stop = follow(chain, xi / size, palm / size, size, size * 1e-3, base,
                                    state=State(st.twists, st.theta, 0.0))
                 if stop.reason == "cap":
                     seen[nb] = end
                     todo.append(nb)
-    cell_size = float(np.prod(step))
-    return Workspace(round(len(seen) * cell_size, 9), unit, {**grid, "reached": len(seen)})
+    value = sum(float(np.prod([axes[k][1][i] for k, i in enumerate(c)])) for c in seen)
+    return Workspace(round(value, 9), unit, {**grid, "reached": len(seen)})
