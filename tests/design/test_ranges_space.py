@@ -288,3 +288,19 @@ def test_a_symmetry_that_turns_a_ranked_range_end_is_not_used():
     mirrors = {s.name for s in by_extent.symmetries if np.linalg.det(s.matrix) < 0}
     assert mirrors and not {s.name for s in by_end.symmetries} & mirrors
     assert {s.name for s in lift_end.symmetries} == {s.name for s in by_extent.symmetries}  # lift keeps its sense
+
+
+def test_u_joint_limits_round_trip_through_the_hand_file():
+    import yaml
+
+    from handsearch.model.handfile import hand_to_dict
+    from handsearch.model.handfile import loads as load_hand_text
+
+    text = TWO_RR.replace("[RR, PRR]", "[UR]").replace("[tangential, parallel]", "[tangential, radial]").replace(
+        "    P: [-10, 10]\n    topologies: {PRR: [[-5, 5], null, [-30, 30]]}\n", "    U: [[-60, 60], [-30, 30]]\n")
+    cat = layouts.catalog(loads(text, "u.yaml"))
+    first = {d.base: i for i, d in reversed(list(enumerate(cat.designs)))}
+    hand = layouts.build_hand(cat, [first[0], first[1]])
+    back = load_hand_text(yaml.safe_dump(hand_to_dict(hand)), "u-hand.yaml")
+    u = back.fingers[0].joints[0]
+    assert u.type.value == "U" and u.limits[1] == pytest.approx((math.radians(-30), math.radians(30)))
