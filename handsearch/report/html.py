@@ -116,6 +116,9 @@ def _primitive_item(p: dict) -> str:
     c = p["contained"]
     if p["met"]:
         why = "met: the object can make this motion and the motors drive all of it"
+    elif p.get("range_short"):
+        why = ("not met: the object can make this motion and the motors drive it, but not as far as the space "
+               "requires (min_range or min_workspace) within the joint limits")
     elif c == "finite" and k:
         why = (f"not met: the object can make this motion, but the motors cannot drive it ({k} of its directions "
                f"{'stays' if k == 1 else 'stay'} free with the actuators locked)")
