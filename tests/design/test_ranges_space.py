@@ -304,3 +304,13 @@ def test_u_joint_limits_round_trip_through_the_hand_file():
     back = load_hand_text(yaml.safe_dump(hand_to_dict(hand)), "u-hand.yaml")
     u = back.fingers[0].joints[0]
     assert u.type.value == "U" and u.limits[1] == pytest.approx((math.radians(-30), math.radians(30)))
+
+
+def test_a_failed_trial_gets_the_worse_end_of_every_range_order():
+    from handsearch.design.search._evaluate import _failed_ranges
+
+    sp = loads(PLANAR + "objectives: [-range_slide_x]\nconstraints: {max_range_twist: 10}\n", "p.yaml")
+    got = _failed_ranges(sp)
+    assert got["range_lift"] == -1.0 and got["range_slide_x"] == -1.0  # maximised: lowest
+    assert got["range_twist"] == 999.0  # an upper bound: broken
+    assert got["range_lift_minus"] == 0.0  # the space says nothing about it
