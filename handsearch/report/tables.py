@@ -22,10 +22,30 @@ from handsearch.core.files import atomic_parquet, atomic_write
 from handsearch.model.handfile import dump_hand
 from handsearch.model.spec import HandSpec
 
-__all__ = ["MARKS", "MD_COLUMNS", "MD_ROWS", "answer_lines", "configurations", "default_of", "display_rows",
-           "format_cell", "place_texts",
-           "population", "primitive_names", "primitive_states", "provisional", "rank_list", "rows_line",
-           "rule_sentence", "stage_legend", "write_hands", "write_manifest", "write_markdown", "write_tables"]
+__all__ = [
+    "MARKS",
+    "MD_COLUMNS",
+    "MD_ROWS",
+    "answer_lines",
+    "configurations",
+    "default_of",
+    "display_rows",
+    "format_cell",
+    "place_texts",
+    "population",
+    "primitive_names",
+    "primitive_states",
+    "provisional",
+    "range_shown",
+    "rank_list",
+    "rows_line",
+    "rule_sentence",
+    "stage_legend",
+    "write_hands",
+    "write_manifest",
+    "write_markdown",
+    "write_tables",
+]
 
 MD_ROWS = 30
 #: the shown columns (``primitives``: one ✓/✗ column per target primitive, :data:`MARKS`)
@@ -128,6 +148,41 @@ def _motion_text(r) -> str:
     return m if stage == "full" and m else "not analysed"
 
 
+#: what a table's range columns are (the legend of ranked.md and report.html)
+RANGE_LEGEND = ("how far the object goes along each primitive within the joint limits, t₋ … t₊ (degrees for "
+                "rotations, the space's length unit for translations), from the judge's full-precision "
+                "continuation, or the same engine for a search's trial; 'not computed': a row the judge has not "
+                "seen (an enumeration computes ranges for judged rows only)")
+
+
+def range_shown(df: pd.DataFrame) -> list[str]:
+    """The range columns a table shows (``range_<p>`` and ``workspace_<p>``; their
+    ``_minus``/``_plus`` columns are shown inside the ``range_<p>`` cell)."""
+    return [c for c in df.columns if (c.startswith("range_") and not c.endswith(("_minus", "_plus"))
+                                      and f"{c}_minus" in df.columns) or c.startswith("workspace_")]
+
+
+def _range_header(c: str) -> str:
+    return f"{c[len('range_'):]} range" if c.startswith("range_") else f"{c[len('workspace_'):]} workspace"
+
+
+def _range_cell(r, c: str) -> str:
+    """``−12.5 … +30.1`` (a range: its ends; ``°`` for a rotation, else the space's length
+    unit), the workspace's value; ``not computed`` where the row has none (an enumeration's
+    rows the judge has not seen)."""
+    v = r.get(c)
+    if v is None or (isinstance(v, float) and not np.isfinite(v)) or str(v) == "":
+        return "not computed"
+    if c.startswith("workspace_"):
+        return f"{float(v):.4g}"
+    from handsearch.algebra.library import LIBRARY
+
+    lib = LIBRARY.get(c[len("range_"):])
+    u = "°" if lib is not None and lib.motion.startswith("R(") else ""
+    lo, hi = float(r.get(f"{c}_minus")), float(r.get(f"{c}_plus"))
+    return f"{lo:+.4g}{u} … {hi:+.4g}{u}".replace("-", "−")
+
+
 def display_rows(df: pd.DataFrame, rows: int = MD_ROWS, details=(),
                  marks: bool = True) -> tuple[list[str], list[list[str]]]:
     """The header and cells of the first ``rows`` rows as shown (md and html): ``place``
@@ -140,7 +195,11 @@ def display_rows(df: pd.DataFrame, rows: int = MD_ROWS, details=(),
     prov = provisional(df)[: len(head)]
     places = place_texts(df, len(head))
     cols = [c for c in MD_COLUMNS if c in df.columns or c == "place"]
-    header = [x for c in cols for x in (names if c == "primitives" else [c])]
+    ranged = range_shown(df)
+    if ranged:  # after the primitives (or their count): how far each goes
+        at = cols.index("primitives") + 1 if "primitives" in cols else len(cols)
+        cols[at:at] = ranged
+    header = [x for c in cols for x in (names if c == "primitives" else [_range_header(c)] if c in ranged else [c])]
     body = []
     for i, (_, r) in enumerate(head.iterrows()):
         cells = []
@@ -153,6 +212,8 @@ def display_rows(df: pd.DataFrame, rows: int = MD_ROWS, details=(),
                 cells += [MARKS[states[n][i]][0] for n in names]
             elif c == "motion":
                 cells.append(_motion_text(r))
+            elif c in ranged:
+                cells.append(_range_cell(r, c))
             else:
                 cells.append(format_cell(r[c]))
         body.append(cells)
@@ -317,6 +378,8 @@ def _legend_lines(df: pd.DataFrame, cells: list[list[str]]) -> list[str]:
               ("- provisional: not verified, yet ranked above a verified row (its screen figures may fall when "
               "judged)"),
               "- not analysed: the motion is analysed for the top rows only (stage full)"]
+    if range_shown(df):
+        lines.append(f"- range columns: {RANGE_LEGEND}")
     return lines
 
 

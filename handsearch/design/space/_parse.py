@@ -25,8 +25,9 @@ from handsearch.design.space._schema import (
     Range,
     RankKey,
     Space,
+    range_columns,
 )
-from handsearch.design.space.library import LIBRARY, PrimitiveSpec, validate_motion
+from handsearch.design.space.library import DIMENSION, LIBRARY, PrimitiveSpec, validate_motion
 from handsearch.errors import SpecError
 from handsearch.model.reader import (
     check_keys,
@@ -49,7 +50,14 @@ _TOP_KEYS = {
 }
 
 
-_FINGER_KEYS = {"topologies", "axes", "axes_by_joint", "length", "contact", "pitch", "base", "tilt"}
+_FINGER_KEYS = {"topologies", "axes", "axes_by_joint", "length", "contact", "pitch", "base", "tilt", "limits"}
+
+
+#: joint kinds a space may limit: rotations in degrees (R, H, and each rotation of U), P in space units
+_LIMITED_KINDS = ("R", "P", "H", "U")
+
+
+MAX_ROTATION_LIMIT = 360  #: largest rotation limit (degrees) a space may give
 
 
 _DEFAULT_RANK = (
@@ -312,7 +320,79 @@ def _finger(d: Any, src: str, key: str, allow_base: bool) -> FingerOptions:
             src, f"{key}.length", f"every finger length must be below the contact height {height}, "
             f"got {[str(x) for x in lengths] if 'length' not in rd else 'max ' + str(top_len)}"
         )
-    return FingerOptions(tuple(seen), axes, lengths, tuple(cts), radius, height, pitch, slot_axes, tuple(ranges))
+    limits = _limits(d["limits"], src, f"{key}.limits", seen) if "limits" in d else ()
+    return FingerOptions(tuple(seen), axes, lengths, tuple(cts), radius, height, pitch, slot_axes, tuple(ranges),
+                         limits)
+
+
+def _limit_pair(v: Any, kind: str, src: str, key: str) -> tuple[Num, Num] | tuple[tuple[Num, Num], ...]:
+    """One joint's limits from the file (degrees for rotations) to hand-file units (radians)."""
+    unit = "space units" if kind == "P" else "degrees"
+    if kind == "U":
+        if not isinstance(v, list) or len(v) != 2 or not all(isinstance(x, list) for x in v):
+            raise SpecError(src, key, "must be [[lower, upper], [lower, upper]] (one pair per rotation of the U joint, "
+                            f"degrees), got {show(v)}")
+        return tuple(_limit_pair(x, "R", src, f"{key}[{i}]") for i, x in enumerate(v))
+    rule = f"must be [lower, upper] in {unit} with lower <= 0 <= upper (travel from the reference pose)"
+    if not isinstance(v, list) or len(v) != 2 or any(isinstance(x, (list, dict)) for x in v):
+        raise SpecError(src, key, f"{rule}, got {show(v)}")
+    lo, hi = (parse_number(x, src, f"{key}[{i}]") for i, x in enumerate(v))
+    if not lo <= 0 <= hi:
+        raise SpecError(src, key, f"{rule}, got {show(v)}")
+    if lo != -hi:
+        # a generated joint's axis sense is arbitrary (x and -x give one design; a palm mirror
+        # turns a rotation's sense), so only a travel the same both ways means one thing
+        raise SpecError(src, key, f"must be symmetric, [-a, a] (a generated joint's axis sense is arbitrary), "
+                        f"got {show(v)}")
+    if kind == "P":
+        return lo, hi
+    if max(-lo, hi) > MAX_ROTATION_LIMIT:
+        raise SpecError(src, key, f"rotation limits must lie within +-{MAX_ROTATION_LIMIT} degrees, got {show(v)}")
+    return math.radians(float(lo)), math.radians(float(hi))
+
+
+def _kind_limits(v: Any, src: str, key: str) -> dict[str, tuple]:
+    d = check_keys(v, set(_LIMITED_KINDS), src, key)
+    return {k: _limit_pair(d[k], k, src, f"{key}.{k}") for k in _LIMITED_KINDS if k in d}
+
+
+def _limits(v: Any, src: str, key: str, topologies: list[str]) -> tuple[tuple[str, tuple], ...]:
+    """``limits``: defaults per joint kind (``R: [-90, 90]``, ``U: [[-60, 60], [-30, 30]]``),
+    overridden per topology under ``topologies`` by kind (``{PRR: {P: [-5, 5]}}``) or joint by
+    joint (``{RRP: [[-90, 90], null, [0, 20]]}``, ``null``: unlimited).  Per topology, per joint."""
+    if not isinstance(v, dict):
+        raise SpecError(src, key, "must map joint kinds (R, P, H, U) to [lower, upper], and optionally "
+                        f"topologies to their own limits, got {show(v)}")
+    d = check_keys(v, set(_LIMITED_KINDS) | {"topologies"}, src, key)
+    base = _kind_limits({k: x for k, x in d.items() if k != "topologies"}, src, key)
+    per = d.get("topologies", {})
+    if not isinstance(per, dict):
+        raise SpecError(src, f"{key}.topologies", f"must map topologies to limits, got {show(per)}")
+    for t in per:
+        if t not in topologies:
+            raise SpecError(src, f"{key}.topologies.{t}",
+                            f"must be one of the finger's topologies ({', '.join(topologies)}), got {show(t)}")
+    out = []
+    for t in topologies:
+        k = f"{key}.topologies.{t}"
+        o = per.get(t)
+        if isinstance(o, list):
+            if len(o) != len(t):
+                raise SpecError(src, k, f"must give one entry per joint of {t} ({len(t)}), got {len(o)}")
+            joints = []
+            for j, (c, x) in enumerate(zip(t, o)):
+                if x is None:
+                    joints.append(None)
+                elif c not in _LIMITED_KINDS:
+                    raise SpecError(src, f"{k}[{j}]", f"a {c} joint takes no limits (give null), got {show(x)}")
+                else:
+                    joints.append(_limit_pair(x, c, src, f"{k}[{j}]"))
+        else:
+            kinds = {**base, **(_kind_limits(o, src, k) if o is not None else {})}
+            joints = [kinds.get(c) for c in t]
+        if any(x is not None for x in joints):
+            out.append((t, tuple(joints)))
+    return tuple(out)
 
 
 def _actuation(v: Any, src: str) -> Actuation:
@@ -337,6 +417,23 @@ def _actuation(v: Any, src: str) -> Actuation:
     raise SpecError(src, "actuation.policy", f"must be one of all, chosen, budget, got {show(pol)}")
 
 
+def _requirement(d: dict, name: str, library: bool, src: str, k: str) -> dict:
+    """``min_range`` (one-parameter library primitives) or ``min_workspace`` (the others)."""
+    out = {}
+    for req in ("min_range", "min_workspace"):
+        if req not in d:
+            continue
+        if not library:
+            raise SpecError(src, f"{k}.{req}", f"needs a library primitive ({', '.join(LIBRARY)}), "
+                            f"got the space's own {name!r}")
+        one = DIMENSION[name] == 1
+        if (req == "min_range") != one:
+            raise SpecError(src, f"{k}.{req}", f"{name} is {'a one-parameter' if one else 'a multi-dimensional'} "
+                            f"primitive: give {'min_range' if one else 'min_workspace'}, not {req}")
+        out[req] = float(_positive(d[req], src, f"{k}.{req}"))
+    return out
+
+
 def _primitives(v: Any, src: str) -> tuple[PrimitiveSpec, ...]:
     if v is None:
         return ()
@@ -350,8 +447,16 @@ def _primitives(v: Any, src: str) -> tuple[PrimitiveSpec, ...]:
                 raise SpecError(src, k,
                                 f"unknown primitive {p!r} (known: {', '.join(LIBRARY)}; or give {{name, motion}})")
             out.append(PrimitiveSpec(p, LIBRARY[p].motion))
+        elif isinstance(p, dict) and len(p) == 1 and "name" not in p:
+            # {lift: {min_range: 10}}: a library primitive with a requirement
+            (name, opts), = p.items()
+            if name not in LIBRARY:
+                raise SpecError(src, f"{k}.{name}", f"unknown primitive {name!r} (known: {', '.join(LIBRARY)}; "
+                                "or give {name, motion})")
+            d = check_keys(opts, {"min_range", "min_workspace"}, src, f"{k}.{name}")
+            out.append(PrimitiveSpec(name, LIBRARY[name].motion, **_requirement(d, name, True, src, f"{k}.{name}")))
         else:
-            d = check_keys(p, {"name", "motion"}, src, k, {"name", "motion"})
+            d = check_keys(p, {"name", "motion", "min_range", "min_workspace"}, src, k, {"name", "motion"})
             name, motion = d["name"], d["motion"]
             if not isinstance(name, str) or not name.isidentifier():
                 raise SpecError(src, f"{k}.name", f"must be an identifier, got {show(name)}")
@@ -361,21 +466,28 @@ def _primitives(v: Any, src: str) -> tuple[PrimitiveSpec, ...]:
             err = validate_motion(motion)
             if err:
                 raise SpecError(src, f"{k}.motion", err)
-            out.append(PrimitiveSpec(name, motion.strip()))
+            lib = name in LIBRARY and LIBRARY[name].motion == motion.strip()
+            out.append(PrimitiveSpec(name, motion.strip(), **_requirement(d, name, lib, src, k)))
         if [q.name for q in out].count(out[-1].name) > 1:
             raise SpecError(src, k, f"duplicate primitive name {out[-1].name!r}")
     return tuple(out)
 
 
-def _constraints(v: Any, src: str, prim_names: set[str]) -> Constraints:
+def _constraints(v: Any, src: str, prim_names: set[str], rcols: tuple[str, ...] = ()) -> Constraints:
     if v is None:
         return Constraints()
     ints = {
         "max_actuators", "max_joints", "min_object_dof", "min_controllable_dof",
         "max_uncontrollable_dof", "max_idle_dof", "min_primitives_met",
     }
-    d = check_keys(v, ints | {"required_primitives", "allow_reference_singular"}, src, "constraints")
+    bounds = {f"{side}_{c}": (c, -1 if side == "min" else 1) for c in rcols for side in ("min", "max")}
+    d = check_keys(v, ints | set(bounds) | {"required_primitives", "allow_reference_singular"}, src, "constraints")
     kw: dict[str, Any] = {k: _int(d[k], src, f"constraints.{k}") for k in ints if k in d}
+    ranges = []
+    for k in sorted(k for k in d if k in bounds):
+        ranges.append((k, *bounds[k], float(parse_number(d[k], src, f"constraints.{k}"))))
+    if ranges:
+        kw["ranges"] = tuple(ranges)
     if "required_primitives" in d:
         r = d["required_primitives"]
         if not isinstance(r, list) or any(x not in prim_names for x in r):
@@ -391,22 +503,22 @@ def _constraints(v: Any, src: str, prim_names: set[str]) -> Constraints:
     return Constraints(**kw)
 
 
-def _rank_by(v: Any, src: str) -> tuple[RankKey, ...]:
+def _rank_by(v: Any, src: str, rcols: tuple[str, ...] = ()) -> tuple[RankKey, ...]:
     vals = list(_DEFAULT_RANK) if v is None else v
     if not isinstance(vals, list) or not vals:
         raise SpecError(src, "rank_by",
                         f"must be a non-empty list of columns ('-col' for largest first), got {show(v)}")
     out = []
     for i, c in enumerate(vals):
-        if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS:
+        if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS + rcols:
             raise SpecError(src, f"rank_by[{i}]",
-                            f"must be a column of {', '.join(SCORE_COLUMNS)} (prefix '-' for largest first), "
+                            f"must be a column of {', '.join(SCORE_COLUMNS + rcols)} (prefix '-' for largest first), "
                             f"got {show(c)}")
         out.append(RankKey(c.lstrip("-"), c.startswith("-")))
     return tuple(out)
 
 
-def _objectives(v: Any, src: str) -> tuple[RankKey, ...]:
+def _objectives(v: Any, src: str, rcols: tuple[str, ...] = ()) -> tuple[RankKey, ...]:
     if v is None or v == "rank_by":
         return ()
     vals = v if isinstance(v, list) else [v]
@@ -415,9 +527,9 @@ def _objectives(v: Any, src: str) -> tuple[RankKey, ...]:
                         "must be rank_by or a non-empty list of columns ('-col' to maximise), got []")
     out = []
     for i, c in enumerate(vals):
-        if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS:
+        if not isinstance(c, str) or c.lstrip("-") not in SCORE_COLUMNS + rcols:
             raise SpecError(src, f"objectives[{i}]" if isinstance(v, list) else "objectives",
-                            f"unknown objective: must be rank_by or a column of {', '.join(SCORE_COLUMNS)} "
+                            f"unknown objective: must be rank_by or a column of {', '.join(SCORE_COLUMNS + rcols)} "
                             f"(prefix '-' to maximise), got {show(c)}")
         out.append(RankKey(c.lstrip("-"), c.startswith("-")))
     if len({k.column for k in out}) != len(out):
@@ -472,9 +584,10 @@ def space_from_mapping(data: dict[str, Any], source: str, default_name: str = "s
     reference = parse_vector(obj.get("reference", [0, 0, 60]), src, "object.reference")
     actuation = _actuation(data.get("actuation", "all"), src)
     prims = _primitives(data.get("primitives"), src)
-    cons = _constraints(data.get("constraints"), src, {p.name for p in prims})
-    rank = _rank_by(data.get("rank_by"), src)
-    objectives = _objectives(data.get("objectives"), src)
+    rcols = range_columns(prims)
+    cons = _constraints(data.get("constraints"), src, {p.name for p in prims}, rcols)
+    rank = _rank_by(data.get("rank_by"), src, rcols)
+    objectives = _objectives(data.get("objectives"), src, rcols)
     top = _int(data.get("top", 20), src, "top", 0)
     seed = _int(data.get("seed", 0), src, "seed", 0)
     sample = data.get("sample")
