@@ -101,8 +101,9 @@ def screen_table(cat: Catalog, L: np.ndarray, res: ScreenResult) -> pd.DataFrame
     })
     for k, n in enumerate(names):
         df[f"p_{n}"] = pm[:, k].astype(bool)
-    for c in cat.space.range_columns():  # the judge's (or a search trial's) figures; empty until then
-        df[c] = np.nan
+    est = res.ranges or {}
+    for c in cat.space.range_columns():  # the screen's estimate; workspaces the judge's only (empty until then)
+        df[c] = est.get(c, np.nan)
     return df
 
 

@@ -141,6 +141,9 @@ class ScreenResult:
     theta: np.ndarray | None = None
     g: np.ndarray | None = None
     scale: np.ndarray | None = None
+    #: the range estimate of the one-parameter primitives the space asks ranges of
+    #: (:mod:`~handsearch.design.screen._range_estimate`): column name -> (B,); empty when none
+    ranges: dict | None = None
 
     @property
     def controllable_dof(self) -> np.ndarray:

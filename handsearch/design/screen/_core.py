@@ -11,6 +11,7 @@ from handsearch.design.layouts import Catalog
 from handsearch.design.screen._arrays import ScreenResult, choice_arrays, scaled_twists
 from handsearch.design.screen._budget import _budget
 from handsearch.design.screen._primitives import _first_order_primitives
+from handsearch.design.screen._range_estimate import estimate
 from handsearch.design.screen._ranks import GUARD, _coupling_rank, _dexterity, _dims
 from handsearch.design.screen._walk import _noise, _walk
 
@@ -25,8 +26,14 @@ __all__ = ["SCREEN_VERSION", "screen"]
 SCREEN_VERSION = 3
 
 
-def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True, row_seeds=None) -> ScreenResult:
+def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True, row_seeds=None,
+           ranges: bool = True) -> ScreenResult:
     """Screen figures of layouts ``L`` ``(B, m)`` (choice numbers) of catalog ``cat``.
+
+    ``ranges``: estimate the ranges the space asks for (``range_<p>`` columns, see
+    :mod:`~handsearch.design.screen._range_estimate`) and take away a primitive whose
+    estimate misses its ``min_range``; a search, which computes them per trial with the
+    judge's engine, passes ``False``.
 
     ``seed`` seeds the generic-configuration steps (one generator per call: screen a
     fixed chunk with a fixed seed for reproducible rows); ``row_seeds`` (``B`` seeds, any
@@ -68,11 +75,19 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True, row
     rF = np.where(ref_sing[:, None], rF, rF0)
 
     prims = _first_order_primitives(ca, scale, J0, rJ0, F, rF, L)
+    est = None
+    one = cat.space.range_needs()[0] if ranges else ()
+    if one:
+        est = estimate(cat, L, one, met=prims)
+        prims = prims.copy()
+        for k, p in enumerate(cat.space.primitives):
+            if p.min_range is not None and f"range_{p.name}" in est:
+                prims[:, k] &= est[f"range_{p.name}"] >= p.min_range
     return ScreenResult(
         object_dof=obj, uncontrollable_dof=unc, idle_dof=idle, config_dof=cfg,
         ref_object_dof=robj, ref_uncontrollable_dof=runc, ref_idle_dof=ridle,
         reference_singular=ref_sing & converged, converged=converged, dexterity=dexterity,
         n_joints=ca.n_joints[L].sum(1), n_coordinates=valid.sum((1, 2)),
         actuated=act.reshape(B, -1), primitives=prims, ill_conditioned=ill,
-        theta=theta, g=g, scale=scale,
+        theta=theta, g=g, scale=scale, ranges=est,
     )

@@ -63,7 +63,7 @@ def screen_part(task: ScreenPart) -> list[tuple[str, dict]]:
 
     def table(rows: slice, batched: bool) -> pd.DataFrame:
         fault_hook(keys[rows], batched)
-        df = ranking.screen_table(cat, L[rows], screen(cat, L[rows], row_seeds=seeds[rows]))
+        df = ranking.screen_table(cat, L[rows], screen(cat, L[rows], row_seeds=seeds[rows], ranges=False))
         mask = df[ranking.primitive_columns(sp)].to_numpy(bool)
         worth = np.ones(len(df), bool) if task.line is None else \
             np.array([objective_values(sp, r)[0] >= task.line for r in df.to_dict("records")])
