@@ -54,8 +54,8 @@ from handsearch.design.space import load_space
 from handsearch.engine import numeric
 from handsearch.errors import HandsearchError
 
-__all__ = ["BASELINES", "SPACES", "THREE", "TWO", "agreement", "bench", "blas", "passed", "pinocchio_rate",
-           "reference_loop_s", "screen_rate", "space_rate"]
+__all__ = ["BASELINES", "RANGE_LIMITS", "RANGE_PRIMITIVES", "SPACES", "THREE", "TWO", "agreement", "bench", "blas",
+           "passed", "pinocchio_rate", "range_rate", "reference_loop_s", "screen_rate", "space_rate"]
 
 TWO = "search_spaces/two_finger.yaml"
 THREE = "search_spaces/three_finger.yaml"
@@ -73,7 +73,13 @@ BASELINES = {
     "speedup_jobs2_over_jobs1": (None, 1.7),
     "ratio_vs_pinocchio": (1.18, 10),
     "two_finger_numpy_layouts_per_s_per_core": (1326, 2000),
+    "two_finger_ranges_layouts_per_s_per_core": (None, 1000),
+    "three_finger_ranges_layouts_per_s_per_core": (None, 200),
 }
+
+#: the joint limits the range rates put on two_finger and three_finger (their files have none)
+RANGE_LIMITS = "{R: [-90, 90], P: [-10, 10], U: [[-90, 90], [-90, 90]]}"
+RANGE_PRIMITIVES = ("lift", "twist")  #: the two one-parameter primitives the range rates follow
 
 
 def _layouts(cat, n: int, seed: int, fingers: int | None = None) -> np.ndarray:
@@ -101,6 +107,37 @@ def screen_rate(space: str, layouts: int = 4096, repeat: int = 3, seed: int = 0)
     lapack = _lapack_seconds(lambda: screen(cat, L, seed=seed))
     return {"space": space, "layouts": len(L), "rate": len(L) / best, "lapack_s": lapack,
             "lapack_share": lapack / best, "lapack_ceiling": len(L) / lapack if lapack else None}
+
+
+def range_rate(space: str, layouts: int = 2048, repeat: int = 2, seed: int = 0) -> dict:
+    """Best-of-``repeat`` rate of the screen's range estimate (lift and twist, both senses) in
+    layouts/s, on a seeded sample of ``space`` with :data:`RANGE_LIMITS` on its joints: the
+    time of :func:`handsearch.design.screen._range_estimate.estimate` as the screen calls it
+    (rows that do not meet a primitive at first order are 0 without a march: ``marched`` says
+    how many each primitive followed).
+
+    >>> r = range_rate("search_spaces/quickstart.yaml", layouts=32, repeat=1)
+    >>> sorted(r)
+    ['layouts', 'marched', 'moving', 'rate', 'space']
+    """
+    from handsearch.design.screen._range_estimate import estimate
+    from handsearch.design.space import loads
+
+    text = Path(space).read_text(encoding="utf-8")
+    sp = loads(text.replace("\nfinger:\n", f"\nfinger:\n  limits: {RANGE_LIMITS}\n", 1), source=space)
+    cat = catalog(sp)
+    L = _layouts(cat, layouts, seed)
+    met = screen(cat, L, seed=seed, ranges=False).primitives
+    estimate(cat, L[:32], RANGE_PRIMITIVES, met=met[:32])  # warm: choice arrays, limits, the kernels
+    best, got = np.inf, {}
+    for _ in range(repeat):
+        t = time.perf_counter()
+        got = estimate(cat, L, RANGE_PRIMITIVES, met=met)
+        best = min(best, time.perf_counter() - t)
+    idx = {p.name: k for k, p in enumerate(sp.primitives)}
+    return {"space": space, "layouts": len(L), "rate": len(L) / best,
+            "marched": {n: int(met[:, idx[n]].sum()) for n in RANGE_PRIMITIVES},
+            "moving": {n: int((got[f"range_{n}"] > 0).sum()) for n in RANGE_PRIMITIVES}}
 
 
 def _numpy_rate(space: str, layouts: int, seed: int) -> dict:
@@ -321,6 +358,8 @@ def _round(seed: int, npin: int, quick: bool) -> dict:
     out["numpy"] = _numpy_rate(TWO, 4096, seed)
     out["pinocchio"] = pinocchio_rate(TWO, npin, seed, 2 if quick else 3)
     out["ratio"] = out["two"]["rate"] / out["pinocchio"]["rate"]
+    out["ranges_two"] = range_rate(TWO, 2048, 2, seed)
+    out["ranges_three"] = range_rate(THREE, 1024, 2, seed)
     return out
 
 
@@ -352,6 +391,10 @@ def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
     out["screen_samples"] = [r2, r3]
     out["two_finger_numpy_layouts_per_s_per_core"] = rn["rate"]
     out["numpy_slowdown"] = r2["rate"] / rn["rate"]
+    rr2, rr3 = best("ranges_two"), best("ranges_three")
+    out["two_finger_ranges_layouts_per_s_per_core"] = rr2["rate"]
+    out["three_finger_ranges_layouts_per_s_per_core"] = rr3["rate"]
+    out["range_samples"] = [rr2, rr3]
     top = max(rounds, key=lambda r: r["ratio"])
     pin = top["pinocchio"]
     out["pinocchio_layouts_per_s"] = pin["rate"]
@@ -360,7 +403,9 @@ def bench(quick: bool = False, seed: int = 0, agree: int | None = None) -> dict:
     out["pinocchio"] = pin
     out["rounds"] = [{"reference_loop_s": r["reference_loop_s"], "two_finger": r["two"]["rate"],
                       "three_finger_budget": r["three"]["rate"], "two_finger_numpy": r["numpy"]["rate"],
-                      "pinocchio": r["pinocchio"]["rate"], "ratio_vs_pinocchio": r["ratio"]} for r in rounds]
+                      "pinocchio": r["pinocchio"]["rate"], "ratio_vs_pinocchio": r["ratio"],
+                      "two_finger_ranges": r["ranges_two"]["rate"], "three_finger_ranges": r["ranges_three"]["rate"]}
+                     for r in rounds]
     e1 = min((t[0] for t in tries), key=lambda e: e["wall_s"])
     e2 = min((t[1] for t in tries), key=lambda e: e["wall_s"])
     out["enumerate_two_finger_jobs2_s"] = e2["wall_s"]

@@ -17,7 +17,7 @@ import os
 import subprocess
 import sys
 
-from handsearch.bench.speed import BASELINES, bench, passed, space_rate
+from handsearch.bench.speed import BASELINES, RANGE_LIMITS, bench, passed, space_rate
 from handsearch.core import kernels
 from handsearch.errors import HandsearchError
 
@@ -34,6 +34,9 @@ def _table(r: dict) -> list[str]:
         ("speed-up of --jobs 2 over --jobs 1", "speedup_jobs2_over_jobs1", "ge"),
         ("screen vs per-layout Pinocchio, same figures (ratio)", "ratio_vs_pinocchio", "ge"),
         ("two-finger screen, numpy path (layouts/s/core)", "two_finger_numpy_layouts_per_s_per_core", "ge"),
+        ("two-finger range estimate, lift + twist (layouts/s/core)", "two_finger_ranges_layouts_per_s_per_core", "ge"),
+        ("three-finger range estimate, lift + twist (layouts/s/core)", "three_finger_ranges_layouts_per_s_per_core",
+         "ge"),
     ]
     out = [f"machine: {r['machine']}; {r['blas']}", f"screen kernels: {r['kernels_status']}",
            f"{'figure':60s} {'measured':>10s} {'baseline':>9s} {'ratio':>8s} {'target':>8s}  met"]
@@ -63,6 +66,10 @@ def _table(r: dict) -> list[str]:
                        f"{x['two_finger']:.0f} / {x['three_finger_budget']:.0f} / {x['two_finger_numpy']:.0f} "
                        f"layouts/s, ratio {x['ratio_vs_pinocchio']:.1f} (loop {x['reference_loop_s']:.2f} s)"
                        for x in r["rounds"]))
+    for x in r.get("range_samples", []):
+        out.append(f"{x['space']}: range estimate on {x['layouts']} layouts with limits {RANGE_LIMITS}: marched "
+                   + ", ".join(f"{n} {x['marched'][n]} (moving {x['moving'][n]})" for n in x["marched"])
+                   + "; the others meet the primitive not even at first order (range 0, no march)")
     if r.get("numpy_slowdown"):
         out.append(f"the compiled kernels screen two_finger {r['numpy_slowdown']:.1f}x as fast as the numpy path "
                    "(HANDSEARCH_KERNELS=numpy), with the same floats")
