@@ -135,9 +135,9 @@ def _baseline(ctx: _Context, scaled: np.ndarray) -> Baseline:
     s0 = start(chain)
     states = [s0]
     for sense in (1.0, -1.0):
-        th, _ = trial(chain, s0, sense * scaled, 1e-3)
+        th, _, J = trial(chain, s0, sense * scaled, 1e-3)
         if th is not None:
-            states.append(carry(chain, s0, th, 1e-3))
+            states.append(carry(chain, s0, th, 1e-3, J))
     return baseline(chain, states)
 
 

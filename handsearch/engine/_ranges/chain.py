@@ -21,7 +21,7 @@ from handsearch.core.tolerances import NEWTON_TOL
 from handsearch.engine._numeric.model import Model
 from handsearch.model.pairs import Move
 
-__all__ = ["Chain", "State", "carry", "chain_of", "start", "step_system"]
+__all__ = ["Chain", "State", "carry", "chain_of", "jacobian", "min_norm", "newton", "start", "step_system"]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -38,6 +38,10 @@ class Chain:
     upper: np.ndarray
     rotation: np.ndarray  #: per θ coordinate: True where it turns (a witness in degrees)
     joints: tuple[int, ...] = field(default=())  #: indices in θ of joint coordinates
+    #: where each limb Jacobian entry goes in the step system: (limb, slot) of the padded
+    #: twists, and the row and column of ``A``
+    scatter: tuple[np.ndarray, ...] = field(default=())
+    blocks: tuple[tuple[int, int], ...] = field(default=())  #: (limb, slot) where a spherical block starts
 
     @property
     def n(self) -> int:
@@ -97,7 +101,13 @@ def chain_of(model: Model) -> Chain:
     upper = np.array([lim[names[k]][1] for k in limited])
     rotation = np.array([turns.get(c, True) for c in names], dtype=bool)
     joints = tuple(int(k) for k in np.flatnonzero(model.is_joint))
-    return Chain(model, kc, rows, anchor, limited, lower, upper, rotation, joints)
+    blocks = tuple((i, k) for i in range(m) for k in range(kc)
+                   if rows[i, k] >= 0 and anchor[rows[i, k]] == rows[i, k] and k + 1 < kc
+                   and rows[i, k + 1] >= 0 and anchor[rows[i, k + 1]] == rows[i, k])
+    li, sl = np.nonzero(rows >= 0)
+    li6, sl6, comp = np.repeat(li, 6), np.repeat(sl, 6), np.tile(np.arange(6), len(li))
+    scatter = (li6, sl6, comp, 6 * li6 + comp, rows[li6, sl6])
+    return Chain(model, kc, rows, anchor, limited, lower, upper, rotation, joints, scatter, blocks)
 
 
 def start(chain: Chain) -> State:
@@ -108,9 +118,26 @@ def start(chain: Chain) -> State:
     return State(tw, np.zeros(chain.n), 0.0)
 
 
+def jacobian(chain: Chain, J: np.ndarray) -> np.ndarray:
+    """The step system's Jacobian ``(6m + c, n)`` from the limbs' Jacobians ``J`` ``(m, kc, 6)``
+    (rows: each limb's six closure equations, then the couplings ``C``)."""
+    C = chain.model.couplings
+    A = np.zeros((6 * chain.m + len(C), chain.n))
+    li, sl, comp, row, col = chain.scatter
+    A[row, col] = J[li, sl, comp]
+    if len(C):
+        A[6 * chain.m :] = C
+    return A
+
+
 def step_system(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Jacobian ``(6m + c, n)`` and residual of ``Π exp(ξ'_j θ_j) = D`` for every limb (and ``C θ = 0``)."""
-    m, n = chain.m, chain.n
+    A, r, _ = _system(chain, twists, theta, D)
+    return A, r
+
+
+def _system(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray):
+    m = chain.m
     C = chain.model.couplings
     th = np.zeros((1, m, chain.kc))
     ok = chain.rows >= 0
@@ -118,47 +145,60 @@ def step_system(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarr
     J, gl = kernels.limbs(twists[None], th)
     r = np.empty(6 * m + len(C))
     r[: 6 * m] = kernels.residual(gl, D[None])[0]
-    A = np.zeros((6 * m + len(C), n))
-    for i in range(m):
-        sel = chain.rows[i][ok[i]]
-        A[6 * i : 6 * i + 6, sel] = J[0, i, : len(sel)].T
+    A = jacobian(chain, J[0])
     if len(C):
-        A[6 * m :] = C
         r[6 * m :] = C @ theta
-    return A, r
+    return A, r, J[0]
 
 
 def newton(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray,
-           max_iter: int = 8) -> tuple[np.ndarray, float, int]:
-    """Newton's method (minimal-norm steps) on :func:`step_system`: ``θ``, residual, iterations."""
+           max_iter: int = 8, give_up: bool = True) -> tuple[np.ndarray, float, int, np.ndarray]:
+    """Newton's method (minimal-norm steps) on :func:`step_system`: ``θ``, residual, iterations
+    and the limbs' Jacobians at ``θ``.  ``give_up``: stop once the residual stays above
+    ``1e-9`` after four iterations (Newton from a good predictor is quadratic by then)."""
     res = np.inf
+    J = np.zeros((chain.m, chain.kc, 6))
     for it in range(max_iter + 1):
-        A, r = step_system(chain, twists, theta, D)
+        A, r, J = _system(chain, twists, theta, D)
         res = float(np.abs(r).max()) if r.size else 0.0
-        if res < NEWTON_TOL or it == max_iter or not np.isfinite(res):
-            return theta, res, it
-        theta = theta - np.linalg.lstsq(A, r, rcond=None)[0]
-    return theta, res, max_iter
+        if res < NEWTON_TOL or it == max_iter or not np.isfinite(res) or (give_up and it >= 4 and res > 1e-9):
+            return theta, res, it, J
+        theta = theta - min_norm(A, r)
+    return theta, res, max_iter, J
 
 
-def carry(chain: Chain, state: State, theta: np.ndarray, t: float) -> State:
+def min_norm(A: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The (nearly) minimal-norm solution of ``A x = r``: ``Aᵀ (A Aᵀ + εI)⁻¹ r`` with ``ε``
+    a ``1e-14`` share of the largest diagonal entry (dependent equations, as overconstrained
+    hands have, add nothing)."""
+    G = A @ A.T
+    d = G.diagonal()
+    G.flat[:: len(G) + 1] += 1e-14 * max(float(d.max()) if d.size else 0.0, 1e-300)
+    return A.T @ np.linalg.solve(G, r)
+
+
+def carry(chain: Chain, state: State, theta: np.ndarray, t: float, J: np.ndarray) -> State:
     """The state after a step ``θ``: every twist carried to the new pose, values added up.
 
-    A coordinate's new twist is its old one moved by the step of the coordinates before it;
-    inside a spherical block, by the step before the block (its axes stay palm-aligned).
+    ``J`` are the limbs' Jacobians at ``θ``: a coordinate's new twist is its old one moved by
+    the step of the coordinates before it (its column of ``J``).  The axes of a spherical
+    block are then made orthonormal again about their common centre (the block turns about
+    its own axes within a step), so they never fall dependent.
     """
-    tw = state.twists.copy()
-    for i, t_i in enumerate(chain.model.limbs):
-        g = np.eye(4)
-        gb = g
-        a = chain.model.offsets[i]
-        for k in range(len(t_i)):
-            j = a + k
-            if chain.anchor[j] == j:
-                gb = g
-            if k:
-                tw[i, k] = screws.adjoint(gb if chain.anchor[j] != j else g) @ state.twists[i, k]
-            g = g @ screws.exp6(state.twists[i, k] * theta[j])
+    tw = np.array(J)
+    for b in chain.blocks:
+        i, k = b
+        w = tw[i, k : k + 3, :3]
+        v = tw[i, k : k + 3, 3:]
+        # the centre c on every axis: v = c × ω, i.e. [ω]ₓ c = −v for each of them
+        M = np.concatenate([screws.hat3(x) for x in w])
+        c = np.linalg.lstsq(M, -v.reshape(-1), rcond=None)[0]
+        e1 = w[0] / np.linalg.norm(w[0])
+        e2 = w[1] - (w[1] @ e1) * e1
+        e2 /= np.linalg.norm(e2)
+        E = np.array([e1, e2, screws.hat3(e1) @ e2])
+        tw[i, k : k + 3, :3] = E
+        tw[i, k : k + 3, 3:] = E @ screws.hat3(c).T  # rows c × e
     return State(tw, state.theta + theta, t)
 
 

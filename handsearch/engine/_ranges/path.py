@@ -5,10 +5,17 @@ every limb for the displacement ``exp(±h·ξ)`` from where it is; the predictor
 minimal-norm solution of the linearised closure (plus, optionally, a null-space motion
 away from the joint limits), the corrector Newton's method with minimal-norm steps.  A
 step is accepted when Newton converges quickly, its correction is small beside the
-predictor (so the path stays on one branch) and no joint turns more than
+predictor (so the path stays on one branch) and no coordinate moves more than
 :data:`MAX_JOINT_STEP`; it then grows.  A step that fails, crosses a limit or loses control
-is halved, and from then on the path advances by bisection: the end is located to
-``tol`` (0.1° or 0.01 % of the length scale).
+is halved, and the path advances by bisection until it is past the failed step's end: the
+end is located to ``tol`` (0.1° or 0.01 % of the length scale).
+
+At every accepted state the figures are taken (:func:`look`): the chain's dimensions and
+the uncontrollable motion (control lost: ``uncontrollable``; a dimension grown:
+``singular``), and the conditioning of the limbs' and the closure Jacobians.  A singular
+configuration crossed *between* two states (a finger passing its straight or folded pose
+while the object goes on) shows as a dip of the conditioning, which :func:`_crossing`
+examines.
 """
 
 from __future__ import annotations
@@ -18,15 +25,29 @@ from dataclasses import dataclass
 import numpy as np
 
 from handsearch.core import linalg, screws
-from handsearch.core.tolerances import RANK_TOL
+from handsearch.core.tolerances import NEWTON_TOL, RANK_TOL
 from handsearch.engine._numeric.figures import Figures, figures_at
 from handsearch.engine._numeric.model import Config
-from handsearch.engine._ranges.chain import Chain, State, carry, current_model, newton, start, step_system
+from handsearch.engine._ranges.chain import (
+    Chain,
+    State,
+    carry,
+    current_model,
+    jacobian,
+    min_norm,
+    newton,
+    start,
+    step_system,
+)
 
-__all__ = ["MAX_JOINT_STEP", "Baseline", "Stop", "baseline", "conditioning", "figures_of", "follow"]
+__all__ = ["MAX_JOINT_STEP", "Baseline", "Look", "Stop", "baseline", "conditioning", "figures_of", "follow",
+           "look", "trial"]
 
 MAX_JOINT_STEP = 0.15  #: largest change of one coordinate in one step (radians, lengths / L)
 CORRECTOR_RATIO = 0.25  #: Newton's correction may be at most this share of the predictor
+#: ... and this share while bisecting towards an end: near a fold (a finger straightening)
+#: the path goes as ``√(t* − t)``, the correction is ``h / 4δ`` of the predictor at ``δ`` from it
+CORRECTOR_RATIO_NEAR = 0.75
 FIRST_STEP = 0.02  #: first step (radians or lengths / L)
 MAX_STEP = 0.1  #: largest step
 GROW = 1.6  #: growth of the step after a quick success
@@ -53,63 +74,78 @@ class Baseline:
     ranks: tuple[int, ...] = ()  #: per limb, then the closure Jacobian's
 
 
-def _jacobians(chain: Chain, state: State) -> list[np.ndarray]:
-    """Each limb's Jacobian at ``state`` (its current twists, as columns), then the closure
-    Jacobian over ``(θ, δ)``."""
-    out = [state.twists[i, : len(t)].T for i, t in enumerate(chain.model.limbs)]
-    A, _ = step_system(chain, state.twists, np.zeros(chain.n), np.eye(4))
-    obj = np.zeros((A.shape[0], 6))
-    for i in range(chain.m):
-        obj[6 * i : 6 * i + 6] = -np.eye(6)
-    out.append(np.hstack([A, obj]))
-    return out
+@dataclass(frozen=True, slots=True, eq=False)
+class Look:
+    """What a state of the path shows: its dimensions, the uncontrollable twists (palm units),
+    the ranks of the limbs' Jacobians and of the closure Jacobian, and their singular values."""
+
+    config_dof: int
+    object_dof: int
+    uncontrollable_dof: int
+    uncontrollable: np.ndarray
+    ranks: tuple[int, ...]
+    singular: tuple[np.ndarray, ...]
 
 
-def _ranks(chain: Chain, state: State) -> tuple[int, ...]:
-    out = []
-    for J in _jacobians(chain, state):
-        sv = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
-        out.append(int(np.sum(sv > RANK_TOL * max(1.0, sv[0] if sv.size else 0.0))))
-    return tuple(out)
+def _rank(sv: np.ndarray) -> int:
+    return int(np.sum(sv > RANK_TOL * max(1.0, sv[0] if sv.size else 0.0)))
+
+
+def look(chain: Chain, state: State) -> Look:
+    """:class:`Look` at ``state``, from its twists: the figures :func:`figures_of` gives
+    (``figures_at`` of the re-posed model), in a few small SVDs."""
+    n, m = chain.n, chain.m
+    A = jacobian(chain, state.twists)
+    full = np.zeros((A.shape[0], n + 6))
+    full[:, :n] = A
+    full[: 6 * m, n:] = -np.tile(np.eye(6), (m, 1))
+    _, sv, Vt = np.linalg.svd(full)
+    K = Vt[_rank(sv):].T
+    obj = linalg.row_basis(K[n:].T)
+    rows = chain.model.actuated_rows
+    N = linalg.kernel(rows @ K[:n]) if len(rows) else np.eye(K.shape[1])
+    unc = linalg.row_basis((K[n:] @ N).T).copy()
+    unc[:, 3:] *= chain.model.scale
+    limbs = [np.linalg.svd(state.twists[i, : len(t)], compute_uv=False) if len(t) else np.zeros(0)
+             for i, t in enumerate(chain.model.limbs)]
+    sing = (*limbs, sv)
+    return Look(K.shape[1], obj.shape[0], unc.shape[0], unc, tuple(_rank(x) for x in sing), sing)
+
+
+def figures_of(chain: Chain, state: State) -> Figures:
+    """Figures (dimensions, object and uncontrollable twists) at a state of the path."""
+    return figures_at(current_model(chain, state), Config(np.zeros(chain.n), np.eye(4)))
 
 
 def baseline(chain: Chain, states) -> Baseline:
     """The generic figures over a few states near the reference (dimensions: the smallest;
     ranks: the largest)."""
-    figs = [figures_of(chain, s) for s in states]
-    ranks = np.max([_ranks(chain, s) for s in states], axis=0)
-    return Baseline(min(f.config_dof for f in figs), min(f.object_dof for f in figs),
-                    min(f.uncontrollable_dof for f in figs), tuple(int(r) for r in ranks))
+    looks = [look(chain, s) for s in states]
+    ranks = np.max([lk.ranks for lk in looks], axis=0)
+    return Baseline(min(x.config_dof for x in looks), min(x.object_dof for x in looks),
+                    min(x.uncontrollable_dof for x in looks), tuple(int(r) for r in ranks))
 
 
-def conditioning(chain: Chain, state: State, base: Baseline) -> float:
+def conditioning(lk: Look, base: Baseline) -> float:
     """The smallest relative singular value ``σ_r / σ_1`` at the generic rank ``r`` of each
     limb's Jacobian and of the closure Jacobian: 0 where one loses rank (a finger straight
     or folded, limbs whose twists fall dependent)."""
     worst = 1.0
-    for J, r in zip(_jacobians(chain, state), base.ranks):
-        if r == 0 or not J.size:
+    for sv, r in zip(lk.singular, base.ranks):
+        if r == 0 or not sv.size:
             continue
-        sv = np.linalg.svd(J, compute_uv=False)
         worst = min(worst, float(sv[r - 1] / max(sv[0], 1e-300)) if r <= len(sv) else 0.0)
     return worst
 
 
-def figures_of(chain: Chain, state: State) -> Figures:
-    """Figures (dimensions, object and uncontrollable twists) at a state of the path."""
-    model = current_model(chain, state)
-    return figures_at(model, Config(np.zeros(chain.n), np.eye(4)))
-
-
-def control_stop(chain: Chain, state: State, xi: np.ndarray, base: Baseline) -> Stop | None:
-    """``singular`` where the chain's rank changes, ``uncontrollable`` where the motion left
+def control_stop(chain: Chain, lk: Look, xi: np.ndarray, base: Baseline) -> Stop | None:
+    """``singular`` where the chain's dimensions grow, ``uncontrollable`` where the motion left
     with the actuators locked grows beyond ``base`` or comes to contain ``ξ`` (palm units)."""
-    f = figures_of(chain, state)
-    if f.config_dof > base.config_dof or f.object_dof > base.object_dof:
+    if lk.config_dof > base.config_dof or lk.object_dof > base.object_dof:
         return Stop("singular")
-    if f.uncontrollable_dof > base.uncontrollable_dof:
+    if lk.uncontrollable_dof > base.uncontrollable_dof:
         return Stop("uncontrollable")
-    if f.uncontrollable_dof and linalg.overlap_dim(xi[None], f.uncontrollable_twists, chain.model.scale):
+    if lk.uncontrollable_dof and linalg.overlap_dim(xi[None], lk.uncontrollable, chain.model.scale):
         return Stop("uncontrollable")
     return None
 
@@ -133,23 +169,24 @@ def _null_bias(chain: Chain, state: State, A: np.ndarray, dtheta: np.ndarray, ga
     return z * (gain * np.linalg.norm(dtheta) / nz)
 
 
-def trial(chain: Chain, state: State, twist: np.ndarray, h: float, gain: float = 0.0) -> tuple[np.ndarray | None, int]:
-    """The step ``θ`` taking the object ``h`` along ``twist`` (scaled) from ``state``, or None."""
+def trial(chain: Chain, state: State, twist: np.ndarray, h: float, gain: float = 0.0,
+          ratio: float = CORRECTOR_RATIO) -> tuple[np.ndarray | None, int, np.ndarray | None]:
+    """The step ``θ`` taking the object ``h`` along ``twist`` (scaled) from ``state``, or None;
+    Newton's iterations; the limbs' Jacobians at ``θ`` (for :func:`~.chain.carry`)."""
     D = screws.exp6(h * twist)
-    zero = np.zeros(chain.n)
-    A, r = step_system(chain, state.twists, zero, D)
-    pred = -np.linalg.lstsq(A, r, rcond=None)[0]
+    A, r = step_system(chain, state.twists, np.zeros(chain.n), D)
+    pred = -min_norm(A, r)
     pred = pred + _null_bias(chain, state, A, pred, gain)
     if np.abs(pred).max(initial=0.0) > MAX_JOINT_STEP:
-        return None, 0
-    theta, res, it = newton(chain, state.twists, pred, D)
-    if not np.isfinite(res) or res >= 1e-11 * 10:
-        return None, it
-    if np.linalg.norm(theta - pred) > CORRECTOR_RATIO * np.linalg.norm(pred) + 1e-12:
-        return None, it
+        return None, 0, None
+    theta, res, it, J = newton(chain, state.twists, pred, D)
+    if not np.isfinite(res) or res >= 10 * NEWTON_TOL:
+        return None, it, None
+    if np.linalg.norm(theta - pred) > ratio * np.linalg.norm(pred) + 1e-12:
+        return None, it, None
     if np.abs(theta).max(initial=0.0) > MAX_JOINT_STEP:
-        return None, it
-    return theta, it
+        return None, it, None
+    return theta, it, J
 
 
 def _limit_stop(chain: Chain, theta: np.ndarray) -> Stop | None:
@@ -172,7 +209,7 @@ def _failure(chain: Chain, state: State, twist: np.ndarray, tol: float) -> Stop:
     for h in (2 * tol, 8 * tol):
         D = screws.exp6(h * twist)
         A, r = step_system(chain, state.twists, np.zeros(chain.n), D)
-        _, res, _ = newton(chain, state.twists, -np.linalg.lstsq(A, r, rcond=None)[0], D, max_iter=40)
+        _, res, _, _ = newton(chain, state.twists, -min_norm(A, r), D, max_iter=15, give_up=False)
         if res < 1e-10:
             return Stop("singular")
     return Stop("reach")
@@ -197,20 +234,20 @@ def _crossing(chain: Chain, s0: State, t1: float, twist: np.ndarray, tol: float,
     minimum levels off at a positive value.
     """
     a, b = s0.t, t1
+    left = s0  # the path's state at a
     best = (np.inf, a)
     while b - a > tol / 8:
         m1, m2 = a + (b - a) / 3, b - (b - a) / 3
-        mu = []
-        for m in (m1, m2):
-            st = _advance(chain, s0, twist, m, tol / 64, gain)
-            mu.append(np.inf if st is None else conditioning(chain, st, base))
-        if not np.isfinite(min(mu)):
+        s1 = _advance(chain, left, twist, m1, tol / 64, gain)
+        s2 = None if s1 is None else _advance(chain, s1, twist, m2, tol / 64, gain)
+        if s2 is None:
             return None
+        mu = [conditioning(look(chain, st), base) for st in (s1, s2)]
         if mu[0] <= mu[1]:
             b = m2
             best = min(best, (mu[0], m1))
         else:
-            a = m1
+            a, left = m1, s1
             best = min(best, (mu[1], m2))
     slope = (mu0 + mu1) / max(t1 - s0.t, 1e-300)
     return best[1] if best[0] <= 4 * slope * (b - a) else None
@@ -226,29 +263,28 @@ def follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: flo
     """
     state = start(chain) if state is None else state
     h = FIRST_STEP
-    near = False  # an event was seen: advance by bisection from now on
+    near = np.inf  # a step to here failed: advance by bisection until past it
     hist: list[tuple[State, float]] = []
     if base is not None:
-        hist.append((state, conditioning(chain, state, base)))
+        hist.append((state, conditioning(look(chain, state), base)))
     while True:
         left = cap - state.t
         if left <= 1e-12:
             return state, Stop("cap")
         hh = min(h, left)
-        theta, it = trial(chain, state, twist, hh, gain)
-        stop: Stop | None
-        if theta is None:
-            stop = None
-            failed = True
-        else:
-            failed = False
+        theta, it, J = trial(chain, state, twist, hh, gain, CORRECTOR_RATIO if near == np.inf else CORRECTOR_RATIO_NEAR)
+        stop: Stop | None = None
+        lk: Look | None = None
+        if theta is not None:
             stop = _limit_stop(chain, state.theta + theta)
             if stop is None:
-                cand = carry(chain, state, theta, state.t + hh)
-                stop = None if base is None else control_stop(chain, cand, xi_palm, base)
-        if not failed and stop is None:
-            if base is not None:
-                mu = conditioning(chain, cand, base)
+                cand = carry(chain, state, theta, state.t + hh, J)
+                if base is not None:
+                    lk = look(chain, cand)
+                    stop = control_stop(chain, lk, xi_palm, base)
+        if theta is not None and stop is None:
+            if lk is not None:
+                mu = conditioning(lk, base)
                 if len(hist) >= 2 and hist[-1][1] < min(hist[-2][1], mu) and hist[-1][1] < DIP:
                     s0 = hist[-2][0]
                     t_star = _crossing(chain, s0, cand.t, twist, tol, gain, base, hist[-2][1], mu)
@@ -257,10 +293,12 @@ def follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: flo
                         return (before or s0), Stop("singular")
                 hist = [*hist[-1:], (cand, mu)]
             state = cand
-            if not near and it <= 3:
+            if state.t >= near:
+                near = np.inf
+            if near == np.inf and it <= 4:
                 h = min(hh * GROW, MAX_STEP)
             continue
         if hh <= tol:
-            return state, (_failure(chain, state, twist, tol) if failed else stop)
-        near = near or not failed or hh < FIRST_STEP / 4
+            return state, (_failure(chain, state, twist, tol) if theta is None else stop)
+        near = min(near, state.t + hh)
         h = hh / 2
