@@ -56,9 +56,12 @@ __all__ = [
     "Range",
     "Workspace",
     "basic_generators",
+    "pose_at",
     "primitive_ranges",
     "range_of",
     "to_json",
+    "trace",
+    "witness_residual",
 ]
 
 ANGLE_TOL = np.radians(0.1)  #: an end of a rotation is located to 0.1°
@@ -237,6 +240,74 @@ def primitive_ranges(hand: HandSpec, names: Iterable[str] | None = None, *, seed
             continue
         out[name] = PrimitiveRange(name, rs, ws, met)
     return out
+
+
+# ------------------------------------------------------------------------- witnesses
+def pose_at(hand: HandSpec, r: Range, key: str, twist) -> np.ndarray:
+    """The object displacement (palm units) at end ``key`` (``minus``/``plus``) of range ``r``
+    of ``twist``: ``exp(t·ξ)`` with ``ξ`` normalised as :func:`range_of` does."""
+    palm, _, rot = _normalised(hand, twist)
+    t = r.minus if key == "minus" else r.plus
+    return screws.exp6(palm * (np.radians(t) if rot else t))
+
+
+def witness_residual(hand: HandSpec, witness: dict[str, float], g: np.ndarray) -> float:
+    """The largest distance (palm units) between a fingertip's contact point, by forward
+    kinematics of the joints at ``witness`` (degrees, the hand's length unit), and the object's
+    contact point moved by ``g``; a rigid contact also compares the frames (radians).
+
+    An independent check of a witness (it uses no part of the path follower):
+
+    >>> from handsearch.model.handfile import load_hand
+    >>> hand = load_hand("search_spaces/hands/2F-2RR.yaml")
+    >>> r = primitive_ranges(hand, ["slide_x"])["slide_x"].generators[0]
+    >>> g = pose_at(hand, r, "plus", [0, 0, 0, 1, 0, 0])
+    >>> witness_residual(hand, r.witness["plus"], g) < 1e-6
+    True
+    """
+    worst = 0.0
+    for f in hand.fingers:
+        tip = np.eye(4)
+        for j in f.joints:
+            for c, tw in zip(j.coordinates, j.twists()):
+                v = witness.get(c, 0.0)
+                turns = np.linalg.norm(tw[:3]) > ZERO_ROTATION
+                tip = tip @ screws.exp6(tw * (np.radians(v) if turns else v))
+        C = np.array([float(x) for x in f.contact.point])
+        worst = max(worst, float(np.linalg.norm(screws.act(tip, C) - screws.act(g, C))))
+        if not f.contact.type.dof:  # welded: the frames too
+            worst = max(worst, float(np.linalg.norm(screws.log6(screws.inv(tip) @ g)[:3])))
+    return worst
+
+
+def trace(hand: HandSpec, twist, *, cap: float | None = None, points: int = 40) -> dict:
+    """The path of :func:`range_of` sampled at ``points`` parameters a sense: ``t`` (degrees or
+    length units), the joint values there, the :func:`witness_residual` of each sample, and
+    the range (for figures, as ``docs/ranges.md``'s)."""
+    ctx = _context(hand)
+    r = _range(ctx, twist, "ξ", cap)
+    palm, scaled, rot = _normalised(hand, twist)
+    L = ctx.chain.model.scale
+    ts, rows = [], []
+    for key, sense in (("minus", -1.0), ("plus", 1.0)):
+        end = abs(r.minus if key == "minus" else r.plus)
+        st = start(ctx.chain)
+        for u in np.linspace(0.0, end, points)[1:]:
+            target = np.radians(u) if rot else u / L
+            st2, stop = follow(ctx.chain, sense * scaled, sense * palm, target, 1e-6, None, state=st)
+            if stop.reason != "cap":
+                break
+            st = st2
+            ts.append(sense * u)
+            rows.append(_witness(ctx.chain, st))
+    ts.append(0.0)
+    rows.append(_witness(ctx.chain, start(ctx.chain)))
+    order = np.argsort(ts)
+    t = np.array(ts)[order]
+    rows = [rows[k] for k in order]
+    res = [witness_residual(hand, w, screws.exp6(palm * (np.radians(x) if rot else x))) for w, x in zip(rows, t)]
+    return {"t": t, "joints": {c: np.array([w[c] for w in rows]) for c in rows[0]}, "residual": np.array(res),
+            "range": r}
 
 
 # ------------------------------------------------------------------------------- JSON

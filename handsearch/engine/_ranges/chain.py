@@ -156,13 +156,15 @@ def newton(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray,
     """Newton's method (minimal-norm steps) on :func:`step_system`: ``θ``, residual, iterations
     and the limbs' Jacobians at ``θ``.  ``give_up``: stop once the residual stays above
     ``1e-9`` after four iterations (Newton from a good predictor is quadratic by then)."""
-    res = np.inf
+    res = prev = np.inf
     J = np.zeros((chain.m, chain.kc, 6))
     for it in range(max_iter + 1):
         A, r, J = _system(chain, twists, theta, D)
         res = float(np.abs(r).max()) if r.size else 0.0
-        if res < NEWTON_TOL or it == max_iter or not np.isfinite(res) or (give_up and it >= 4 and res > 1e-9):
+        stuck = it >= 3 and res > 0.5 * prev  # no longer converging (not even linearly)
+        if res < NEWTON_TOL or it == max_iter or not np.isfinite(res) or stuck or (give_up and it >= 4 and res > 1e-9):
             return theta, res, it, J
+        prev = res
         theta = theta - min_norm(A, r)
     return theta, res, max_iter, J
 

@@ -203,16 +203,44 @@ def _limit_stop(chain: Chain, theta: np.ndarray) -> Stop | None:
     return Stop("limit", int(chain.limited[k]), "lower" if below[k] >= above[k] else "upper")
 
 
-def _failure(chain: Chain, state: State, twist: np.ndarray, tol: float) -> Stop:
-    """Why no step continues the path: ``reach`` when no closure configuration lies just
-    beyond, ``singular`` when one does (the path cannot go on along one branch)."""
-    for h in (2 * tol, 8 * tol):
+def _end(chain: Chain, state: State, twist: np.ndarray, tol: float, base: Baseline | None,
+         xi_palm: np.ndarray | None) -> tuple[State, Stop]:
+    """Where no step continues the path (every trial down to ``tol`` failed): ``reach`` when
+    no closure configuration lies just beyond -- the end then pushed to the fold, the
+    longest step (to ``tol / 8``) that Newton still closes within the limits and in control,
+    without the corrector test (near a fold the path goes as a square root and the
+    predictor is poor) -- or ``singular`` when one still does ``4·tol`` further (the path
+    cannot go on along one branch)."""
+    def solve(h: float) -> State | None:
         D = screws.exp6(h * twist)
         A, r = step_system(chain, state.twists, np.zeros(chain.n), D)
-        _, res, _, _ = newton(chain, state.twists, -min_norm(A, r), D, max_iter=15, give_up=False)
-        if res < 1e-10:
-            return Stop("singular")
-    return Stop("reach")
+        th, res, _, J = newton(chain, state.twists, -min_norm(A, r), D, max_iter=12, give_up=False)
+        if not res < 10 * NEWTON_TOL or np.abs(th).max(initial=0.0) > MAX_JOINT_STEP:
+            return None
+        if _limit_stop(chain, state.theta + th) is not None:
+            return None
+        cand = carry(chain, state, th, state.t + h, J)
+        if base is not None and control_stop(chain, look(chain, cand), xi_palm, base) is not None:
+            return None
+        return cand
+
+    lo, best, hi = 0.0, state, tol / 8
+    while True:
+        got = solve(hi)
+        if got is None:
+            break
+        lo, best = hi, got
+        if hi >= 4 * tol:
+            return state, Stop("singular")
+        hi *= 2
+    while hi - lo > tol / 8:
+        mid = (lo + hi) / 2
+        got = solve(mid)
+        if got is None:
+            hi = mid
+        else:
+            lo, best = mid, got
+    return best, Stop("reach")
 
 
 def _advance(chain: Chain, s0: State, twist: np.ndarray, t: float, tol: float, gain: float) -> State | None:
@@ -299,6 +327,8 @@ def follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: flo
                 h = min(hh * GROW, MAX_STEP)
             continue
         if hh <= tol:
-            return state, (_failure(chain, state, twist, tol) if theta is None else stop)
+            if theta is not None:
+                return state, stop
+            return _end(chain, state, twist, tol, base, xi_palm)
         near = min(near, state.t + hh)
         h = hh / 2
