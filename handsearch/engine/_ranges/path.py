@@ -256,15 +256,17 @@ def _crossing(chain: Chain, s0: State, t1: float, twist: np.ndarray, tol: float,
     """Where the path from ``s0`` crosses a singular configuration before ``t1``, or None
     (``mu0``, ``mu1``: the conditioning at both ends).
 
-    A ternary search narrows the conditioning's minimum to a bracket of ``tol / 8``.  Where
-    the path crosses (or touches) the singular set the conditioning is ``~ a·|t − t*|``, so
-    the minimum found is below ``4·a·width`` (``a`` estimated from the ends); beside it, the
-    minimum levels off at a positive value.
+    A ternary search narrows the conditioning's minimum to a bracket of ``tol / 4``.  Where
+    the path crosses (or touches) the singular set the conditioning is ``~ a·|t − t*|``
+    (``a`` estimated from the ends); a minimum below ``2·a·tol`` is a crossing at the
+    resolution the ends are located to (a path passing that close to the singular set is
+    one a change of the reference by far less than ``tol`` makes cross it); beside it, the
+    minimum levels off higher.
     """
     a, b = s0.t, t1
     left = s0  # the path's state at a
     best = (np.inf, a)
-    while b - a > tol / 8:
+    while b - a > tol / 4:
         m1, m2 = a + (b - a) / 3, b - (b - a) / 3
         s1 = _advance(chain, left, twist, m1, tol / 64, gain)
         s2 = None if s1 is None else _advance(chain, s1, twist, m2, tol / 64, gain)
@@ -278,7 +280,7 @@ def _crossing(chain: Chain, s0: State, t1: float, twist: np.ndarray, tol: float,
             a, left = m1, s1
             best = min(best, (mu[1], m2))
     slope = (mu0 + mu1) / max(t1 - s0.t, 1e-300)
-    return best[1] if best[0] <= 4 * slope * (b - a) else None
+    return best[1] if best[0] <= 2 * slope * tol else None
 
 
 def follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: float, tol: float,
