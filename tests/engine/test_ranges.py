@@ -371,15 +371,36 @@ def test_translate_workspace_of_a_cartesian_hand_is_its_travel_box():
     for g, (lo, hi) in zip(r.generators, box):
         assert (g.minus, g.plus) == pytest.approx((lo, hi), abs=tol_of(g)), g.generator
         assert {e.reason for e in g.ends.values()} == {"limit"}
+    ws = r.workspace
+    # every node of the box of the one-parameter ranges is reached: the measure is the box's
+    assert ws.unit == "mm^3" and ws.grid["reached"] == ws.grid["cells_per_axis"] ** 3
+    assert ws.value == pytest.approx(np.prod([g.extent for g in r.generators]))
+    assert ws.value == pytest.approx(np.prod([hi - lo for lo, hi in box]), rel=1e-3)
+
+
+def test_a_diamond_workspace_counts_only_the_nodes_reached():
+    """One finger slides along (1, 1, 0) and (1, −1, 0) by ±4 mm: the object's translations
+    in the palm plane fill the diamond |x| + |y| ≤ 4√2, half the box of the x and y ranges;
+    the flood fill counts exactly the grid nodes inside it."""
+    a = 4
+    big = "limits: [-20, 20]"
+    text = CARTESIAN % "\n".join([
+        ("  - name: f1\n    joints: [{name: U1, type: P, axis: [1, 1, 0], limits: [-4, 4]}, "
+        "{name: V1, type: P, axis: [1, -1, 0], limits: [-4, 4]}, {name: Z1, type: P, axis: z, limits: [-3, 5]}]\n"
+        "    contact: {name: C1, type: point, point: [-20, 0, 50]}"),
+        *(f"  - name: f{i}\n    joints: [{{name: X{i}, type: P, axis: x, {big}}}, {{name: Y{i}, type: P, axis: y, "
+          f"{big}}}, {{name: Z{i}, type: P, axis: z, {big}}}]\n    contact: {{name: C{i}, type: point, point: {p}}}"
+          for i, p in ((2, [20, 0, 50]), (3, [0, 20, 50])))])
+    r = primitive_ranges(loads(text, "diamond.yaml"), ["translate"])["translate"]
+    gx, gy, gz = r.generators
+    assert (gx.minus, gx.plus) == pytest.approx((-a * math.sqrt(2), a * math.sqrt(2)), abs=tol_of(gx))
+    assert (gz.minus, gz.plus) == pytest.approx((-3, 5), abs=tol_of(gz))
     from handsearch.engine._ranges.workspace import axis_nodes
 
-    want, cells = 1.0, 1
-    for g, (lo, hi) in zip(r.generators, box):
-        x, w = axis_nodes(g.minus, g.plus, 4)
-        inside = (x >= lo - 1e-9) & (x <= hi + 1e-9)
-        want *= w[inside].sum()
-        cells *= int(inside.sum())
-    ws = r.workspace
-    assert ws.unit == "mm^3" and ws.grid["reached"] == cells
-    assert ws.value == pytest.approx(want)
-    assert ws.value == pytest.approx(np.prod([hi - lo for lo, hi in box]), rel=0.5)  # the box, to a cell
+    half = r.workspace.grid["cells_per_axis"] // 2
+    (x, wx), (y, wy), (_, wz) = (axis_nodes(g.minus, g.plus, half) for g in r.generators)
+    inside = np.abs(x)[:, None] + np.abs(y)[None, :] <= a * math.sqrt(2) + 1e-6
+    assert r.workspace.grid["reached"] == int(inside.sum()) * len(wz)
+    assert r.workspace.value == pytest.approx(float((wx[:, None] * wy[None, :])[inside].sum() * wz.sum()))
+    box = gx.extent * gy.extent * gz.extent
+    assert 0.4 < r.workspace.value / box < 0.75  # the diamond is half its box, to the grid's resolution

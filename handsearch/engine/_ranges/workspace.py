@@ -5,10 +5,11 @@ The primitive's own coordinates are its generators' parameters (:func:`pose`): t
 ``ω`` of the rotation about O along its ``R(O, ·)`` generators (degrees), the object at
 ``T(p)·R_O(ω)``.  The grid has :func:`cells_per_axis` nodes a coordinate (odd, at most
 :data:`MAX_CELLS` in all), the reference one of them, spread evenly on each side of it to
-:data:`MARGIN` times that sense's one-parameter range (:func:`axis_nodes`).  A node is
-reached when the path from a reached face neighbour to it (the screw motion between the two
-poses, :func:`~.path.follow`) holds: contacts kept, joints inside their limits, control kept.
-The flood fill starts at the reference node; the measure is the sum of the cells of the nodes reached, in
+the end of that sense's one-parameter range (:func:`axis_nodes`): the measure is of the
+reachable set inside the box of the one-parameter ranges.  A node is reached when the path
+from a reached face neighbour to it (the screw motion between the two poses,
+:func:`~.path.follow`) keeps the contacts and the joint limits, and control holds at the
+node.  The flood fill starts at the reference node; the measure is the sum of the cells of the nodes reached, in
 ``mm^a*deg^b`` (lengths and angles kept apart).
 """
 
@@ -20,13 +21,13 @@ import numpy as np
 
 from handsearch.core import screws
 from handsearch.engine._ranges.chain import Chain, State, start
-from handsearch.engine._ranges.path import baseline, follow
+from handsearch.engine._ranges.path import baseline, control_stop, follow, look
 from handsearch.engine._ranges.types import Workspace
 
-__all__ = ["MARGIN", "MAX_CELLS", "axis_nodes", "cells_per_axis", "pose", "workspace_of"]
+__all__ = ["EDGE", "MAX_CELLS", "axis_nodes", "cells_per_axis", "pose", "workspace_of"]
 
 MAX_CELLS = 1000  #: the grid has at most this many cells
-MARGIN = 1.25  #: the grid spans this times each sense's one-parameter range
+EDGE = 0.99  #: the outermost nodes sit at this share of each sense's one-parameter range
 _MAX_PER_AXIS = 13
 
 
@@ -72,22 +73,20 @@ def _unit(labels: list[str], length: str) -> str:
 
 
 def axis_nodes(minus: float, plus: float, half: int) -> tuple[np.ndarray, np.ndarray]:
-    """Grid nodes of one coordinate (index ``-half … half``: ``MARGIN·minus`` to ``MARGIN·plus``,
-    evenly on each side of 0) and the width each node stands for (half-way to its neighbours;
-    a side of extent 0 has no nodes).
+    """Grid nodes of one coordinate, ``half`` a side of 0, evenly to :data:`EDGE` of each
+    sense's one-parameter range, and the width each stands for: half-way to its neighbours,
+    the outermost ones to the range's end (so the widths add up to the range's extent; a
+    sense of extent 0 has no nodes).
 
     >>> x, w = axis_nodes(-2.0, 4.0, 2)
-    >>> x.tolist(), w.tolist()
-    ([-2.5, -1.25, 0.0, 2.5, 5.0], [1.25, 1.25, 1.875, 2.5, 2.5])
+    >>> np.round(x, 3).tolist(), np.round(w, 3).tolist(), float(w.sum())
+    ([-1.98, -0.99, 0.0, 1.98, 3.96], [0.515, 0.99, 1.485, 1.98, 1.03], 6.0)
     """
-    neg = np.array([MARGIN * minus * i / half for i in range(half, 0, -1)]) if minus < 0 else np.zeros(0)
-    pos = np.array([MARGIN * plus * i / half for i in range(1, half + 1)]) if plus > 0 else np.zeros(0)
+    neg = np.array([EDGE * minus * i / half for i in range(half, 0, -1)]) if minus < 0 else np.zeros(0)
+    pos = np.array([EDGE * plus * i / half for i in range(1, half + 1)]) if plus > 0 else np.zeros(0)
     x = np.concatenate([neg, [0.0], pos])
-    dn = MARGIN * -minus / half
-    dp = MARGIN * plus / half
-    ext = np.concatenate([[x[0] - dn], x, [x[-1] + dp]])
-    w = (ext[2:] - ext[:-2]) / 2
-    return x, w
+    ext = np.concatenate([[2 * minus - x[0]], x, [2 * plus - x[-1]]])  # the outermost cells end at the range's end
+    return x, (ext[2:] - ext[:-2]) / 2
 
 
 def workspace_of(chain: Chain, hand, gens: dict[str, np.ndarray], ranges, met: bool) -> Workspace:
@@ -101,10 +100,9 @@ def workspace_of(chain: Chain, hand, gens: dict[str, np.ndarray], ranges, met: b
     rot = [not lab.startswith("T") for lab in labels]
     axes = [axis_nodes(r.minus, r.plus, half) for r in ranges]  # degrees or lengths
     grid = {"coordinates": labels, "units": ["deg" if r else hand.units for r in rot],
-            "cells_per_axis": n, "bounds": [[round(MARGIN * r.minus, 9) + 0.0, round(MARGIN * r.plus, 9) + 0.0]
-                                            for r in ranges],
-            "rule": f"nodes evenly from 0 to {MARGIN} times each sense's one-parameter range, "
-                    f"{half} a side; a node stands for half-way to its neighbours"}
+            "cells_per_axis": n, "bounds": [[round(r.minus, 9) + 0.0, round(r.plus, 9) + 0.0] for r in ranges],
+            "rule": f"nodes evenly from 0 to {EDGE} of each sense's one-parameter range, {half} a side; "
+                    "a node stands for half-way to its neighbours, the outermost to the range's end"}
     if not met:
         return Workspace(0.0, unit, {**grid, "reached": 0})
     zero = [int(np.flatnonzero(x == 0.0)[0]) for x, _ in axes]
@@ -132,9 +130,9 @@ def workspace_of(chain: Chain, hand, gens: dict[str, np.ndarray], ranges, met: b
                 size = float(np.linalg.norm(xi))
                 palm = xi.copy()
                 palm[3:] *= L
-                end, stop = follow(chain, xi / size, palm / size, size, size * 1e-3, base,
+                end, stop = follow(chain, xi / size, palm / size, size, size * 1e-3, None,
                                    state=State(st.twists, st.theta, 0.0))
-                if stop.reason == "cap":
+                if stop.reason == "cap" and control_stop(chain, look(chain, end), palm / size, base) is None:
                     seen[nb] = end
                     todo.append(nb)
     value = sum(float(np.prod([axes[k][1][i] for k, i in enumerate(c)])) for c in seen)
