@@ -160,9 +160,9 @@ def _witness(chain: Chain, state: State) -> dict[str, float]:
 def _one_sense(ctx: _Context, palm: np.ndarray, scaled: np.ndarray, sense: float, cap: float, tol: float,
                base: Baseline) -> tuple[State, Stop]:
     chain = ctx.chain
-    out = follow(chain, sense * scaled, sense * palm, cap, tol, base)
+    out = follow(chain, sense * scaled, sense * palm, cap, tol, base, hold=ctx.idle)
     if ctx.idle and len(chain.limited):  # never worse than minimum norm: keep the longer
-        other = follow(chain, sense * scaled, sense * palm, cap, tol, base, gain=LIMIT_BIAS)
+        other = follow(chain, sense * scaled, sense * palm, cap, tol, base, gain=LIMIT_BIAS, hold=True)
         if other[0].t > out[0].t:
             out = other
     return out

@@ -256,7 +256,6 @@ def test_witnesses_hold_in_pinocchio_library_hands(path):
     assert _check_witnesses(load_hand(HANDS / path)) >= 4
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("path", sorted(p.name for p in (HANDS / "real").glob("*.yaml")))
 def test_witnesses_hold_in_pinocchio_real_hands(path):
     hand = load_hand(HANDS / "real" / path)
@@ -404,3 +403,26 @@ def test_a_diamond_workspace_counts_only_the_nodes_reached():
     assert r.workspace.value == pytest.approx(float((wx[:, None] * wy[None, :])[inside].sum() * wz.sum()))
     box = gx.extent * gy.extent * gz.extent
     assert 0.4 < r.workspace.value / box < 0.75  # the diamond is half its box, to the grid's resolution
+
+
+def test_redundant_hand_is_never_worse_than_the_minimum_norm_path():
+    """The Allegro hand has 4 idle DOF: the reported range (joints held at a limit, a path
+    biased away from the limits, the longest kept) is at least the minimum-norm path's."""
+    from handsearch.engine import ranges as R
+    from handsearch.engine._ranges.path import follow
+
+    hand = load_hand(HANDS / "real" / "allegro.yaml")
+    got = primitive_ranges(hand, ["lift", "slide_x", "roll"], workspace=False)
+    ctx = R._context(hand)
+    longer = 0
+    for name, p in got.items():
+        g = p.generators[0]
+        palm, scaled, rot = R._normalised(hand, basic_generators(hand)[g.generator])
+        base = R._baseline(ctx, scaled)
+        for key, sense in (("minus", -1.0), ("plus", 1.0)):
+            st, _ = follow(ctx.chain, sense * scaled, sense * palm, math.pi if rot else 1.0,
+                           R.ANGLE_TOL if rot else R.LENGTH_TOL, base)
+            plain = math.degrees(st.t) if rot else st.t * ctx.chain.model.scale
+            assert abs(getattr(g, key)) >= plain - tol_of(g), (name, key)
+            longer += abs(getattr(g, key)) > plain + tol_of(g)
+    assert longer >= 1  # holding a joint at its limit lets some motion go further

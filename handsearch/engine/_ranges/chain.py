@@ -59,6 +59,7 @@ class State:
     twists: np.ndarray
     theta: np.ndarray
     t: float = 0.0
+    held: tuple[int, ...] = ()  #: coordinates held where they are (joints at a limit)
 
 
 def _blocks(kinds) -> list[bool]:
@@ -130,13 +131,15 @@ def jacobian(chain: Chain, J: np.ndarray) -> np.ndarray:
     return A
 
 
-def step_system(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Jacobian ``(6m + c, n)`` and residual of ``Π exp(ξ'_j θ_j) = D`` for every limb (and ``C θ = 0``)."""
-    A, r, _ = _system(chain, twists, theta, D)
+def step_system(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray,
+                held: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray]:
+    """Jacobian ``(6m + c + h, n)`` and residual of ``Π exp(ξ'_j θ_j) = D`` for every limb (and
+    ``C θ = 0``, and ``θ_j = 0`` for the ``held`` coordinates)."""
+    A, r, _ = _system(chain, twists, theta, D, held)
     return A, r
 
 
-def _system(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray):
+def _system(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray, held: tuple[int, ...] = ()):
     m = chain.m
     C = chain.model.couplings
     th = np.zeros((1, m, chain.kc))
@@ -148,18 +151,23 @@ def _system(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray):
     A = jacobian(chain, J[0])
     if len(C):
         r[6 * m :] = C @ theta
+    if held:
+        H = np.zeros((len(held), chain.n))
+        H[np.arange(len(held)), list(held)] = 1.0
+        A = np.vstack([A, H])
+        r = np.concatenate([r, theta[list(held)]])
     return A, r, J[0]
 
 
-def newton(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray,
-           max_iter: int = 8, give_up: bool = True) -> tuple[np.ndarray, float, int, np.ndarray]:
+def newton(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray, max_iter: int = 8,
+           give_up: bool = True, held: tuple[int, ...] = ()) -> tuple[np.ndarray, float, int, np.ndarray]:
     """Newton's method (minimal-norm steps) on :func:`step_system`: ``θ``, residual, iterations
     and the limbs' Jacobians at ``θ``.  ``give_up``: stop once the residual stays above
     ``1e-9`` after four iterations (Newton from a good predictor is quadratic by then)."""
     res = prev = np.inf
     J = np.zeros((chain.m, chain.kc, 6))
     for it in range(max_iter + 1):
-        A, r, J = _system(chain, twists, theta, D)
+        A, r, J = _system(chain, twists, theta, D, held)
         res = float(np.abs(r).max()) if r.size else 0.0
         stuck = it >= 3 and res > 0.5 * prev  # no longer converging (not even linearly)
         if res < NEWTON_TOL or it == max_iter or not np.isfinite(res) or stuck or (give_up and it >= 4 and res > 1e-9):
@@ -201,7 +209,7 @@ def carry(chain: Chain, state: State, theta: np.ndarray, t: float, J: np.ndarray
         E = np.array([e1, e2, screws.hat3(e1) @ e2])
         tw[i, k : k + 3, :3] = E
         tw[i, k : k + 3, 3:] = E @ screws.hat3(c).T  # rows c × e
-    return State(tw, state.theta + theta, t)
+    return State(tw, state.theta + theta, t, state.held)
 
 
 def current_model(chain: Chain, state: State) -> Model:

@@ -174,12 +174,12 @@ def trial(chain: Chain, state: State, twist: np.ndarray, h: float, gain: float =
     """The step ``θ`` taking the object ``h`` along ``twist`` (scaled) from ``state``, or None;
     Newton's iterations; the limbs' Jacobians at ``θ`` (for :func:`~.chain.carry`)."""
     D = screws.exp6(h * twist)
-    A, r = step_system(chain, state.twists, np.zeros(chain.n), D)
+    A, r = step_system(chain, state.twists, np.zeros(chain.n), D, state.held)
     pred = -min_norm(A, r)
     pred = pred + _null_bias(chain, state, A, pred, gain)
     if np.abs(pred).max(initial=0.0) > MAX_JOINT_STEP:
         return None, 0, None
-    theta, res, it, J = newton(chain, state.twists, pred, D)
+    theta, res, it, J = newton(chain, state.twists, pred, D, held=state.held)
     if not np.isfinite(res) or res >= 10 * NEWTON_TOL:
         return None, it, None
     if np.linalg.norm(theta - pred) > ratio * np.linalg.norm(pred) + 1e-12:
@@ -203,6 +203,14 @@ def _limit_stop(chain: Chain, theta: np.ndarray) -> Stop | None:
     return Stop("limit", int(chain.limited[k]), "lower" if below[k] >= above[k] else "upper")
 
 
+def _closes(chain: Chain, state: State, twist: np.ndarray, h: float, held: tuple[int, ...]) -> bool:
+    """Does Newton close the chain ``h`` further along ``twist``, ``held`` coordinates held?"""
+    D = screws.exp6(h * twist)
+    A, r = step_system(chain, state.twists, np.zeros(chain.n), D, held)
+    th, res, _, _ = newton(chain, state.twists, -min_norm(A, r), D, max_iter=12, give_up=False, held=held)
+    return bool(res < 10 * NEWTON_TOL and np.abs(th).max(initial=0.0) <= MAX_JOINT_STEP)
+
+
 def _end(chain: Chain, state: State, twist: np.ndarray, tol: float, base: Baseline | None,
          xi_palm: np.ndarray | None) -> tuple[State, Stop]:
     """Where no step continues the path (every trial down to ``tol`` failed): ``reach`` when
@@ -213,8 +221,9 @@ def _end(chain: Chain, state: State, twist: np.ndarray, tol: float, base: Baseli
     cannot go on along one branch)."""
     def solve(h: float) -> State | None:
         D = screws.exp6(h * twist)
-        A, r = step_system(chain, state.twists, np.zeros(chain.n), D)
-        th, res, _, J = newton(chain, state.twists, -min_norm(A, r), D, max_iter=12, give_up=False)
+        A, r = step_system(chain, state.twists, np.zeros(chain.n), D, state.held)
+        th, res, _, J = newton(chain, state.twists, -min_norm(A, r), D, max_iter=12, give_up=False,
+                               held=state.held)
         if not res < 10 * NEWTON_TOL or np.abs(th).max(initial=0.0) > MAX_JOINT_STEP:
             return None
         if _limit_stop(chain, state.theta + th) is not None:
@@ -284,13 +293,34 @@ def _crossing(chain: Chain, s0: State, t1: float, twist: np.ndarray, tol: float,
 
 
 def follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: float, tol: float,
-           base: Baseline | None, gain: float = 0.0, state: State | None = None) -> tuple[State, Stop]:
+           base: Baseline | None, gain: float = 0.0, state: State | None = None,
+           hold: bool = False) -> tuple[State, Stop]:
     """Follow ``exp(t·twist)`` (scaled, sense included) from ``state`` (default: the reference)
     while the path holds, up to parameter ``cap``: the last state on the path and why it ends.
 
     ``base`` None skips the control checks and the search for singular crossings;
-    ``xi_palm`` is the twist in palm units (for the uncontrollable test).
+    ``xi_palm`` is the twist in palm units (for the uncontrollable test).  ``hold`` (a chain
+    with idle DOF): a joint that reaches a limit is held there and the path goes on with the
+    others while it can; where it cannot, or where it ends for want of the held joints' motion
+    (the chain would close further with them free), the end is that joint's limit.
     """
+    limits: list[Stop] = []  # the joints held at a limit, in order
+    while True:
+        state, stop = _follow(chain, twist, xi_palm, cap, tol, base, gain, state)
+        if stop.reason == "limit" and hold and stop.coordinate not in state.held:
+            held = (*state.held, stop.coordinate)
+            if _closes(chain, State(state.twists, state.theta, state.t, held), twist, 2 * tol, held):
+                limits.append(stop)
+                state = State(state.twists, state.theta, state.t, held)
+                continue
+        if limits and stop.reason in ("reach", "singular") and _closes(chain, state, twist, 2 * tol, ()):
+            return state, limits[-1]  # the held joints, free, would have gone on
+        return state, stop
+
+
+def _follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: float, tol: float,
+            base: Baseline | None, gain: float, state: State | None) -> tuple[State, Stop]:
+    """:func:`follow` without holding joints at their limits."""
     state = start(chain) if state is None else state
     h = FIRST_STEP
     near = np.inf  # a step to here failed: advance by bisection until past it
