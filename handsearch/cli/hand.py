@@ -90,9 +90,10 @@ def _ranges_text(hand, ranges) -> list[str]:
                          f"(ends: {g.ends['minus']}; {g.ends['plus']})")
             continue
         ws = p.workspace
+        n = ws.grid.get("cells_per_axis", 0) if ws is not None else 0
         head = f"  {name:<{width}}" + ("" if ws is None else f"workspace {ws.value:.4g} {ws.unit} "
-                                       f"({ws.grid.get('reached', 0)} cells of a {ws.grid.get('cells_per_axis')}"
-                                       f"-per-axis grid)")
+                                       f"({ws.grid.get('reached', 0)} of {n ** len(p.generators)} grid nodes, "
+                                       f"{n} a coordinate)")
         lines.append(head.rstrip() if ws is not None else head + ", ".join(g.generator for g in p.generators))
         for g in p.generators:
             lines.append(f"  {'':<{width}}  {g.generator:<9}{_num(g.minus, g.unit)} … {_num(g.plus, g.unit)}  "
