@@ -160,9 +160,9 @@ def _witness(chain: Chain, state: State) -> dict[str, float]:
 def _one_sense(ctx: _Context, palm: np.ndarray, scaled: np.ndarray, sense: float, cap: float, tol: float,
                base: Baseline) -> tuple[State, Stop]:
     chain = ctx.chain
-    out = follow(chain, sense * scaled, sense * palm, cap, tol, base, hold=ctx.idle)
+    out = follow(chain, sense * scaled, cap, tol, base, hold=ctx.idle)
     if ctx.idle and len(chain.limited):  # never worse than minimum norm: keep the longer
-        other = follow(chain, sense * scaled, sense * palm, cap, tol, base, gain=LIMIT_BIAS, hold=True)
+        other = follow(chain, sense * scaled, cap, tol, base, gain=LIMIT_BIAS, hold=True)
         if other[0].t > out[0].t:
             out = other
     return out
@@ -294,7 +294,7 @@ def trace(hand: HandSpec, twist, *, cap: float | None = None, points: int = 40) 
         st = start(ctx.chain)
         for u in np.linspace(0.0, end, points)[1:]:
             target = np.radians(u) if rot else u / L
-            st2, stop = follow(ctx.chain, sense * scaled, sense * palm, target, 1e-6, None, state=st)
+            st2, stop = follow(ctx.chain, sense * scaled, target, 1e-6, None, state=st)
             if stop.reason != "cap":
                 break
             st = st2

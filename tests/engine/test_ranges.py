@@ -417,10 +417,10 @@ def test_redundant_hand_is_never_worse_than_the_minimum_norm_path():
     longer = 0
     for name, p in got.items():
         g = p.generators[0]
-        palm, scaled, rot = R._normalised(hand, basic_generators(hand)[g.generator])
+        _, scaled, rot = R._normalised(hand, basic_generators(hand)[g.generator])
         base = R._baseline(ctx, scaled)
         for key, sense in (("minus", -1.0), ("plus", 1.0)):
-            st, _ = follow(ctx.chain, sense * scaled, sense * palm, math.pi if rot else 1.0,
+            st, _ = follow(ctx.chain, sense * scaled, math.pi if rot else 1.0,
                            R.ANGLE_TOL if rot else R.LENGTH_TOL, base)
             plain = math.degrees(st.t) if rot else st.t * ctx.chain.model.scale
             assert abs(getattr(g, key)) >= plain - tol_of(g), (name, key)

@@ -21,7 +21,8 @@ from handsearch.core.tolerances import NEWTON_TOL
 from handsearch.engine._numeric.model import Model
 from handsearch.model.pairs import Move
 
-__all__ = ["Chain", "State", "carry", "chain_of", "jacobian", "min_norm", "newton", "start", "step_system"]
+__all__ = ["Chain", "State", "carry", "chain_of", "closure_error", "jacobian", "min_norm", "newton", "start",
+           "step_system"]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -131,6 +132,22 @@ def jacobian(chain: Chain, J: np.ndarray) -> np.ndarray:
     return A
 
 
+def closure_error(gl: np.ndarray, D: np.ndarray) -> np.ndarray:
+    """Each limb's error ``E = F_i D⁻¹`` as a twist ``(vee((R − Rᵀ)/2), p)`` of ``E = (R, p)``,
+    stacked ``(6m,)``: ``log(E)`` to first order, so Newton on it converges as on ``log``,
+    and 0 exactly where ``F_i = D`` (a few array operations instead of a logarithm a limb)."""
+    Dinv = np.eye(4)
+    Dinv[:3, :3] = D[:3, :3].T
+    Dinv[:3, 3] = -D[:3, :3].T @ D[:3, 3]
+    E = gl @ Dinv
+    out = np.empty((len(gl), 6))
+    out[:, 0] = 0.5 * (E[:, 2, 1] - E[:, 1, 2])
+    out[:, 1] = 0.5 * (E[:, 0, 2] - E[:, 2, 0])
+    out[:, 2] = 0.5 * (E[:, 1, 0] - E[:, 0, 1])
+    out[:, 3:] = E[:, :3, 3]
+    return out.reshape(-1)
+
+
 def step_system(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray,
                 held: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray]:
     """Jacobian ``(6m + c + h, n)`` and residual of ``Π exp(ξ'_j θ_j) = D`` for every limb (and
@@ -147,7 +164,7 @@ def _system(chain: Chain, twists: np.ndarray, theta: np.ndarray, D: np.ndarray, 
     th[0][ok] = theta[chain.rows[ok]]
     J, gl = kernels.limbs(twists[None], th)
     r = np.empty(6 * m + len(C))
-    r[: 6 * m] = kernels.residual(gl, D[None])[0]
+    r[: 6 * m] = closure_error(gl[0], D)
     A = jacobian(chain, J[0])
     if len(C):
         r[6 * m :] = C @ theta
@@ -200,9 +217,8 @@ def carry(chain: Chain, state: State, theta: np.ndarray, t: float, J: np.ndarray
         i, k = b
         w = tw[i, k : k + 3, :3]
         v = tw[i, k : k + 3, 3:]
-        # the centre c on every axis: v = c × ω, i.e. [ω]ₓ c = −v for each of them
-        M = np.concatenate([screws.hat3(x) for x in w])
-        c = np.linalg.lstsq(M, -v.reshape(-1), rcond=None)[0]
+        # the centre c on every (unit) axis, v = c × ω: least squares Σ (I − ωωᵀ) c = Σ ω × v
+        c = np.linalg.solve(3 * np.eye(3) - w.T @ w, np.cross(w, v).sum(0))
         e1 = w[0] / np.linalg.norm(w[0])
         e2 = w[1] - (w[1] @ e1) * e1
         e2 /= np.linalg.norm(e2)

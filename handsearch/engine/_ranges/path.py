@@ -48,9 +48,11 @@ CORRECTOR_RATIO = 0.25  #: Newton's correction may be at most this share of the 
 #: ... and this share while bisecting towards an end: near a fold (a finger straightening)
 #: the path goes as ``√(t* − t)``, the correction is ``h / 4δ`` of the predictor at ``δ`` from it
 CORRECTOR_RATIO_NEAR = 0.75
-FIRST_STEP = 0.02  #: first step (radians or lengths / L)
-MAX_STEP = 0.1  #: largest step
+FIRST_STEP = 0.03  #: first step (radians or lengths / L)
+MAX_STEP = 0.15  #: largest step
 GROW = 1.6  #: growth of the step after a quick success
+INSIDE_TOL = 1e-6  #: a twist within this share of its length of a space lies in it
+END_STEPS = 8  #: a trial of at most this many tolerances that fails is examined for the end itself
 DIP = 0.1  #: a local minimum of the conditioning below this is examined for a singular crossing
 
 
@@ -76,7 +78,8 @@ class Baseline:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Look:
-    """What a state of the path shows: its dimensions, the uncontrollable twists (palm units),
+    """What a state of the path shows: its dimensions, the uncontrollable twists (orthonormal
+    rows, scaled units),
     the ranks of the limbs' Jacobians and of the closure Jacobian, and their singular values."""
 
     config_dof: int
@@ -104,8 +107,7 @@ def look(chain: Chain, state: State) -> Look:
     obj = linalg.row_basis(K[n:].T)
     rows = chain.model.actuated_rows
     N = linalg.kernel(rows @ K[:n]) if len(rows) else np.eye(K.shape[1])
-    unc = linalg.row_basis((K[n:] @ N).T).copy()
-    unc[:, 3:] *= chain.model.scale
+    unc = linalg.row_basis((K[n:] @ N).T)  # orthonormal rows, scaled units
     limbs = [np.linalg.svd(state.twists[i, : len(t)], compute_uv=False) if len(t) else np.zeros(0)
              for i, t in enumerate(chain.model.limbs)]
     sing = (*limbs, sv)
@@ -138,14 +140,22 @@ def conditioning(lk: Look, base: Baseline) -> float:
     return worst
 
 
+def contains(rows: np.ndarray, xi: np.ndarray) -> bool:
+    """Does the span of orthonormal ``rows`` contain ``xi`` (scaled units, to ``INSIDE_TOL``)?"""
+    if not len(rows):
+        return False
+    off = xi - rows.T @ (rows @ xi)
+    return bool(np.linalg.norm(off) <= INSIDE_TOL * np.linalg.norm(xi))
+
+
 def control_stop(chain: Chain, lk: Look, xi: np.ndarray, base: Baseline) -> Stop | None:
     """``singular`` where the chain's dimensions grow, ``uncontrollable`` where the motion left
-    with the actuators locked grows beyond ``base`` or comes to contain ``ξ`` (palm units)."""
+    with the actuators locked grows beyond ``base`` or comes to contain ``ξ`` (scaled units)."""
     if lk.config_dof > base.config_dof or lk.object_dof > base.object_dof:
         return Stop("singular")
     if lk.uncontrollable_dof > base.uncontrollable_dof:
         return Stop("uncontrollable")
-    if lk.uncontrollable_dof and linalg.overlap_dim(xi[None], lk.uncontrollable, chain.model.scale):
+    if lk.uncontrollable_dof and contains(lk.uncontrollable, xi):
         return Stop("uncontrollable")
     return None
 
@@ -212,7 +222,7 @@ def _closes(chain: Chain, state: State, twist: np.ndarray, h: float, held: tuple
 
 
 def _end(chain: Chain, state: State, twist: np.ndarray, tol: float, base: Baseline | None,
-         xi_palm: np.ndarray | None) -> tuple[State, Stop]:
+         failed: float | None = None) -> tuple[State, Stop] | None:
     """Where no step continues the path (every trial down to ``tol`` failed): ``reach`` when
     no closure configuration lies just beyond -- the end then pushed to the fold, the
     longest step (to ``tol / 8``) that Newton still closes within the limits and in control,
@@ -229,10 +239,22 @@ def _end(chain: Chain, state: State, twist: np.ndarray, tol: float, base: Baseli
         if _limit_stop(chain, state.theta + th) is not None:
             return None
         cand = carry(chain, state, th, state.t + h, J)
-        if base is not None and control_stop(chain, look(chain, cand), xi_palm, base) is not None:
+        if base is not None and control_stop(chain, look(chain, cand), twist, base) is not None:
             return None
         return cand
 
+    if failed is not None:  # a trial of this size failed: is it the end, and where in it?
+        if solve(failed) is not None:
+            return None  # Newton closes it: the step was only too long for the predictor
+        lo, best, hi = 0.0, state, failed
+        while hi - lo > tol / 8:
+            mid = (lo + hi) / 2
+            got = solve(mid)
+            if got is None:
+                hi = mid
+            else:
+                lo, best = mid, got
+        return best, Stop("reach")
     lo, best, hi = 0.0, state, tol / 8
     while True:
         got = solve(hi)
@@ -256,7 +278,7 @@ def _advance(chain: Chain, s0: State, twist: np.ndarray, t: float, tol: float, g
     """The state at parameter ``t`` on the path from ``s0`` (no control checks), or None."""
     if t <= s0.t:
         return s0
-    st, stop = follow(chain, twist, None, t, tol, None, gain, s0)
+    st, stop = follow(chain, twist, t, tol, None, gain, s0)
     return st if stop.reason == "cap" else None
 
 
@@ -265,48 +287,56 @@ def _crossing(chain: Chain, s0: State, t1: float, twist: np.ndarray, tol: float,
     """Where the path from ``s0`` crosses a singular configuration before ``t1``, or None
     (``mu0``, ``mu1``: the conditioning at both ends).
 
-    A ternary search narrows the conditioning's minimum to a bracket of ``tol / 4``.  Where
+    A golden-section search narrows the conditioning's minimum to a bracket of ``tol / 4``.  Where
     the path crosses (or touches) the singular set the conditioning is ``~ a·|t − t*|``
     (``a`` estimated from the ends); a minimum below ``2·a·tol`` is a crossing at the
     resolution the ends are located to (a path passing that close to the singular set is
     one a change of the reference by far less than ``tol`` makes cross it); beside it, the
     minimum levels off higher.
     """
+    g = (np.sqrt(5.0) - 1) / 2  # golden section: one new point a step, the bracket × 0.618
     a, b = s0.t, t1
     left = s0  # the path's state at a
-    best = (np.inf, a)
+
+    def at(t: float, s_from: State) -> tuple[float, State | None]:
+        st = _advance(chain, s_from, twist, t, tol / 64, gain)
+        return (np.inf, None) if st is None else (conditioning(look(chain, st), base), st)
+
+    m1, m2 = b - g * (b - a), a + g * (b - a)
+    (f1, s1), (f2, s2) = at(m1, left), at(m2, left)
+    best = min((f1, m1), (f2, m2))
     while b - a > tol / 4:
-        m1, m2 = a + (b - a) / 3, b - (b - a) / 3
-        s1 = _advance(chain, left, twist, m1, tol / 64, gain)
-        s2 = None if s1 is None else _advance(chain, s1, twist, m2, tol / 64, gain)
-        if s2 is None:
+        if s1 is None or s2 is None:
             return None
-        mu = [conditioning(look(chain, st), base) for st in (s1, s2)]
-        if mu[0] <= mu[1]:
-            b = m2
-            best = min(best, (mu[0], m1))
-        else:
-            a, left = m1, s1
-            best = min(best, (mu[1], m2))
+        if f1 <= f2:  # the minimum is in [a, m2]
+            b, m2, f2, s2 = m2, m1, f1, s1
+            m1 = b - g * (b - a)
+            f1, s1 = at(m1, left)
+            best = min(best, (f1, m1))
+        else:  # in [m1, b]
+            a, left, m1, f1, s1 = m1, s1, m2, f2, s2
+            m2 = a + g * (b - a)
+            f2, s2 = at(m2, s1)
+            best = min(best, (f2, m2))
     slope = (mu0 + mu1) / max(t1 - s0.t, 1e-300)
     return best[1] if best[0] <= 2 * slope * tol else None
 
 
-def follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: float, tol: float,
+def follow(chain: Chain, twist: np.ndarray, cap: float, tol: float,
            base: Baseline | None, gain: float = 0.0, state: State | None = None,
            hold: bool = False) -> tuple[State, Stop]:
     """Follow ``exp(t·twist)`` (scaled, sense included) from ``state`` (default: the reference)
     while the path holds, up to parameter ``cap``: the last state on the path and why it ends.
 
     ``base`` None skips the control checks and the search for singular crossings;
-    ``xi_palm`` is the twist in palm units (for the uncontrollable test).  ``hold`` (a chain
+    ``hold`` (a chain
     with idle DOF): a joint that reaches a limit is held there and the path goes on with the
     others while it can; where it cannot, or where it ends for want of the held joints' motion
     (the chain would close further with them free), the end is that joint's limit.
     """
     limits: list[Stop] = []  # the joints held at a limit, in order
     while True:
-        state, stop = _follow(chain, twist, xi_palm, cap, tol, base, gain, state)
+        state, stop = _follow(chain, twist, cap, tol, base, gain, state)
         if stop.reason == "limit" and hold and stop.coordinate not in state.held:
             held = (*state.held, stop.coordinate)
             if _closes(chain, State(state.twists, state.theta, state.t, held), twist, 2 * tol, held):
@@ -318,7 +348,7 @@ def follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: flo
         return state, stop
 
 
-def _follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: float, tol: float,
+def _follow(chain: Chain, twist: np.ndarray, cap: float, tol: float,
             base: Baseline | None, gain: float, state: State | None) -> tuple[State, Stop]:
     """:func:`follow` without holding joints at their limits."""
     state = start(chain) if state is None else state
@@ -341,7 +371,7 @@ def _follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: fl
                 cand = carry(chain, state, theta, state.t + hh, J)
                 if base is not None:
                     lk = look(chain, cand)
-                    stop = control_stop(chain, lk, xi_palm, base)
+                    stop = control_stop(chain, lk, twist, base)
         if theta is not None and stop is None:
             if lk is not None:
                 mu = conditioning(lk, base)
@@ -361,6 +391,10 @@ def _follow(chain: Chain, twist: np.ndarray, xi_palm: np.ndarray | None, cap: fl
         if hh <= tol:
             if theta is not None:
                 return state, stop
-            return _end(chain, state, twist, tol, base, xi_palm)
+            return _end(chain, state, twist, tol, base)
+        if theta is None and hh <= END_STEPS * tol:
+            got = _end(chain, state, twist, tol, base, failed=hh)
+            if got is not None:
+                return got
         near = min(near, state.t + hh)
         h = hh / 2

@@ -128,11 +128,8 @@ def workspace_of(chain: Chain, hand, gens: dict[str, np.ndarray], ranges, met: b
                     continue
                 xi = screws.log6(at(nb) @ screws.inv(g))
                 size = float(np.linalg.norm(xi))
-                palm = xi.copy()
-                palm[3:] *= L
-                end, stop = follow(chain, xi / size, palm / size, size, size * 1e-3, None,
-                                   state=State(st.twists, st.theta, 0.0))
-                if stop.reason == "cap" and control_stop(chain, look(chain, end), palm / size, base) is None:
+                end, stop = follow(chain, xi / size, size, size * 1e-3, None, state=State(st.twists, st.theta, 0.0))
+                if stop.reason == "cap" and control_stop(chain, look(chain, end), xi / size, base) is None:
                     seen[nb] = end
                     todo.append(nb)
     value = sum(float(np.prod([axes[k][1][i] for k, i in enumerate(c)])) for c in seen)
