@@ -45,7 +45,7 @@ from handsearch.engine._ranges.path import Baseline, Stop, baseline, figures_of,
 from handsearch.engine._ranges.types import End, PrimitiveRange, Range, Workspace
 from handsearch.engine._ranges.workspace import workspace_of
 from handsearch.errors import HandsearchError
-from handsearch.model.spec import HandSpec
+from handsearch.model.spec import ContactType, HandSpec
 
 __all__ = [
     "ANGLE_TOL",
@@ -254,7 +254,8 @@ def pose_at(hand: HandSpec, r: Range, key: str, twist) -> np.ndarray:
 def witness_residual(hand: HandSpec, witness: dict[str, float], g: np.ndarray) -> float:
     """The largest distance (palm units) between a fingertip's contact point, by forward
     kinematics of the joints at ``witness`` (degrees, the hand's length unit), and the object's
-    contact point moved by ``g``; a rigid contact also compares the frames (radians).
+    contact point moved by ``g`` (a sliding contact: its distance from the tip's tangent
+    plane); a rigid contact also compares the frames (radians).
 
     An independent check of a witness (it uses no part of the path follower):
 
@@ -274,7 +275,11 @@ def witness_residual(hand: HandSpec, witness: dict[str, float], g: np.ndarray) -
                 turns = np.linalg.norm(tw[:3]) > ZERO_ROTATION
                 tip = tip @ screws.exp6(tw * (np.radians(v) if turns else v))
         C = np.array([float(x) for x in f.contact.point])
-        worst = max(worst, float(np.linalg.norm(screws.act(tip, C) - screws.act(g, C))))
+        gap = screws.act(g, C) - screws.act(tip, C)
+        if f.contact.type is ContactType.SLIDING:  # the object's point slides in the tip's tangent plane
+            n = tip[:3, :3] @ np.array([float(x) for x in f.contact.normal])
+            gap = (gap @ n) / np.linalg.norm(n)
+        worst = max(worst, float(np.linalg.norm(gap)))
         if not f.contact.type.dof:  # welded: the frames too
             worst = max(worst, float(np.linalg.norm(screws.log6(screws.inv(tip) @ g)[:3])))
     return worst

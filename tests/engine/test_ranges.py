@@ -426,3 +426,24 @@ def test_redundant_hand_is_never_worse_than_the_minimum_norm_path():
             assert abs(getattr(g, key)) >= plain - tol_of(g), (name, key)
             longer += abs(getattr(g, key)) > plain + tol_of(g)
     assert longer >= 1  # holding a joint at its limit lets some motion go further
+
+
+def test_sliding_and_soft_contacts_give_witnessed_ranges():
+    """The 2F-2RR fingers with frictionless (sliding) and soft contacts: every end's witness
+    passes the independent forward-kinematics check (witness_residual)."""
+    from handsearch.engine.ranges import pose_at, witness_residual
+
+    base = (HANDS / "2F-2RR.yaml").read_text()
+    for kind in ("sliding", "soft"):
+        text = base.replace("type: point, point: [-15, 0, 60]", f"type: {kind}, point: [-15, 0, 60], normal: x")
+        text = text.replace("type: point, point: [15, 0, 60]", f"type: {kind}, point: [15, 0, 60], normal: -x")
+        hand = loads(text, f"{kind}.yaml")
+        rs = primitive_ranges(hand, ["lift", "slide_x", "pitch"], workspace=False)
+        gens = basic_generators(hand)
+        moved = 0
+        for p in rs.values():
+            g = p.generators[0]
+            for key in ("minus", "plus"):
+                assert witness_residual(hand, g.witness[key], pose_at(hand, g, key, gens[g.generator])) < 1e-6
+            moved += g.extent > 0
+        assert moved >= 2, kind
