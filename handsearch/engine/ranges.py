@@ -41,7 +41,7 @@ from handsearch.core import linalg, screws
 from handsearch.core.tolerances import ZERO_ROTATION
 from handsearch.engine._numeric.model import build
 from handsearch.engine._ranges.chain import Chain, State, carry, chain_of, start
-from handsearch.engine._ranges.path import Baseline, Stop, baseline, figures_of, follow, trial
+from handsearch.engine._ranges.path import Baseline, Stop, baseline, contains, figures_of, follow, look, trial
 from handsearch.engine._ranges.types import End, PrimitiveRange, Range, Workspace
 from handsearch.engine._ranges.workspace import workspace_of
 from handsearch.errors import HandsearchError
@@ -179,9 +179,9 @@ def _range(ctx: _Context, twist, label: str, cap: float | None) -> Range:
     tol = ANGLE_TOL if rot else LENGTH_TOL
     base = _baseline(ctx, scaled)
     ends, wit, val = {}, {}, {}
-    f0 = figures_of(chain, start(chain))
-    unc0 = (f0.uncontrollable_dof == base.uncontrollable_dof and f0.uncontrollable_dof
-            and linalg.overlap_dim(palm[None], f0.uncontrollable_twists, L))
+    # control lost at the reference itself: its uncontrollable motion contains ξ (also where
+    # that motion is larger there than generically, as between two frictionless planes)
+    unc0 = contains(look(chain, start(chain)).uncontrollable, scaled)
     for key, sense in (("minus", -1.0), ("plus", 1.0)):
         if unc0:
             st, stop = start(chain), Stop("uncontrollable")
