@@ -446,4 +446,6 @@ def test_sliding_and_soft_contacts_give_witnessed_ranges():
             for key in ("minus", "plus"):
                 assert witness_residual(hand, g.witness[key], pose_at(hand, g, key, gens[g.generator])) < 1e-6
             moved += g.extent > 0
-        assert moved >= 2, kind
+        assert moved == {"sliding": 1, "soft": 3}[kind], kind
+        if kind == "sliding":  # between two frictionless vertical planes no motor lifts the object
+            assert rs["lift"].generators[0].ends["plus"].reason == "uncontrollable"
