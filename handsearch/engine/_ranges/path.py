@@ -324,7 +324,7 @@ def _crossing(chain: Chain, s0: State, t1: float, twist: np.ndarray, tol: float,
 
 def follow(chain: Chain, twist: np.ndarray, cap: float, tol: float,
            base: Baseline | None, gain: float = 0.0, state: State | None = None,
-           hold: bool = False) -> tuple[State, Stop]:
+           hold: bool = False, quick: bool = False) -> tuple[State, Stop]:
     """Follow ``exp(t·twist)`` (scaled, sense included) from ``state`` (default: the reference)
     while the path holds, up to parameter ``cap``: the last state on the path and why it ends.
 
@@ -332,11 +332,13 @@ def follow(chain: Chain, twist: np.ndarray, cap: float, tol: float,
     ``hold`` (a chain
     with idle DOF): a joint that reaches a limit is held there and the path goes on with the
     others while it can; where it cannot, or where it ends for want of the held joints' motion
-    (the chain would close further with them free), the end is that joint's limit.
+    (the chain would close further with them free), the end is that joint's limit.  ``quick``
+    (does the path get to ``cap`` at all?): the first limit or loss of control ends it, and a
+    failed step is halved down to ``tol`` only, the end not located.
     """
     limits: list[Stop] = []  # the joints held at a limit, in order
     while True:
-        state, stop = _follow(chain, twist, cap, tol, base, gain, state)
+        state, stop = _follow(chain, twist, cap, tol, base, gain, state, quick)
         if stop.reason == "limit" and hold and stop.coordinate not in state.held:
             held = (*state.held, stop.coordinate)
             if _closes(chain, State(state.twists, state.theta, state.t, held), twist, 2 * tol, held):
@@ -348,8 +350,8 @@ def follow(chain: Chain, twist: np.ndarray, cap: float, tol: float,
         return state, stop
 
 
-def _follow(chain: Chain, twist: np.ndarray, cap: float, tol: float,
-            base: Baseline | None, gain: float, state: State | None) -> tuple[State, Stop]:
+def _follow(chain: Chain, twist: np.ndarray, cap: float, tol: float, base: Baseline | None, gain: float,
+            state: State | None, quick: bool = False) -> tuple[State, Stop]:
     """:func:`follow` without holding joints at their limits."""
     state = start(chain) if state is None else state
     h = FIRST_STEP
@@ -372,6 +374,8 @@ def _follow(chain: Chain, twist: np.ndarray, cap: float, tol: float,
                 if base is not None:
                     lk = look(chain, cand)
                     stop = control_stop(chain, lk, twist, base)
+        if quick and stop is not None:
+            return state, stop
         if theta is not None and stop is None:
             if lk is not None:
                 mu = conditioning(lk, base)
@@ -389,10 +393,10 @@ def _follow(chain: Chain, twist: np.ndarray, cap: float, tol: float,
                 h = min(hh * GROW, MAX_STEP)
             continue
         if hh <= tol:
-            if theta is not None:
-                return state, stop
+            if theta is not None or quick:
+                return state, stop or Stop("reach")
             return _end(chain, state, twist, tol, base)
-        if theta is None and hh <= END_STEPS * tol:
+        if theta is None and hh <= END_STEPS * tol and not quick:
             got = _end(chain, state, twist, tol, base, failed=hh)
             if got is not None:
                 return got

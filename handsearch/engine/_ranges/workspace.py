@@ -128,7 +128,8 @@ def workspace_of(chain: Chain, hand, gens: dict[str, np.ndarray], ranges, met: b
                     continue
                 xi = screws.log6(at(nb) @ screws.inv(g))
                 size = float(np.linalg.norm(xi))
-                end, stop = follow(chain, xi / size, size, size * 1e-3, None, state=State(st.twists, st.theta, 0.0))
+                end, stop = follow(chain, xi / size, size, size / 32, None, state=State(st.twists, st.theta, 0.0),
+                                   quick=True)
                 if stop.reason == "cap" and control_stop(chain, look(chain, end), xi / size, base) is None:
                     seen[nb] = end
                     todo.append(nb)
