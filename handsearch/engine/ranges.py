@@ -41,11 +41,11 @@ from handsearch.core import linalg, screws
 from handsearch.core.tolerances import ZERO_ROTATION
 from handsearch.engine._numeric.model import build
 from handsearch.engine._ranges.chain import Chain, State, carry, chain_of, start
-from handsearch.engine._ranges.path import Baseline, Stop, baseline, figures_of, follow, trial
+from handsearch.engine._ranges.path import Baseline, Stop, baseline, contains, figures_of, follow, look, trial
 from handsearch.engine._ranges.types import End, PrimitiveRange, Range, Workspace
 from handsearch.engine._ranges.workspace import workspace_of
 from handsearch.errors import HandsearchError
-from handsearch.model.spec import HandSpec
+from handsearch.model.spec import ContactType, HandSpec
 
 __all__ = [
     "ANGLE_TOL",
@@ -56,9 +56,12 @@ __all__ = [
     "Range",
     "Workspace",
     "basic_generators",
+    "pose_at",
     "primitive_ranges",
     "range_of",
     "to_json",
+    "trace",
+    "witness_residual",
 ]
 
 ANGLE_TOL = np.radians(0.1)  #: an end of a rotation is located to 0.1°
@@ -135,9 +138,9 @@ def _baseline(ctx: _Context, scaled: np.ndarray) -> Baseline:
     s0 = start(chain)
     states = [s0]
     for sense in (1.0, -1.0):
-        th, _ = trial(chain, s0, sense * scaled, 1e-3)
+        th, _, J = trial(chain, s0, sense * scaled, 1e-3)
         if th is not None:
-            states.append(carry(chain, s0, th, 1e-3))
+            states.append(carry(chain, s0, th, 1e-3, J))
     return baseline(chain, states)
 
 
@@ -157,9 +160,9 @@ def _witness(chain: Chain, state: State) -> dict[str, float]:
 def _one_sense(ctx: _Context, palm: np.ndarray, scaled: np.ndarray, sense: float, cap: float, tol: float,
                base: Baseline) -> tuple[State, Stop]:
     chain = ctx.chain
-    out = follow(chain, sense * scaled, sense * palm, cap, tol, base)
+    out = follow(chain, sense * scaled, cap, tol, base, hold=ctx.idle)
     if ctx.idle and len(chain.limited):  # never worse than minimum norm: keep the longer
-        other = follow(chain, sense * scaled, sense * palm, cap, tol, base, gain=LIMIT_BIAS)
+        other = follow(chain, sense * scaled, cap, tol, base, gain=LIMIT_BIAS, hold=True)
         if other[0].t > out[0].t:
             out = other
     return out
@@ -176,9 +179,9 @@ def _range(ctx: _Context, twist, label: str, cap: float | None) -> Range:
     tol = ANGLE_TOL if rot else LENGTH_TOL
     base = _baseline(ctx, scaled)
     ends, wit, val = {}, {}, {}
-    f0 = figures_of(chain, start(chain))
-    unc0 = (f0.uncontrollable_dof == base.uncontrollable_dof and f0.uncontrollable_dof
-            and linalg.overlap_dim(palm[None], f0.uncontrollable_twists, L))
+    # control lost at the reference itself: its uncontrollable motion contains ξ (also where
+    # that motion is larger there than generically, as between two frictionless planes)
+    unc0 = contains(look(chain, start(chain)).uncontrollable, scaled)
     for key, sense in (("minus", -1.0), ("plus", 1.0)):
         if unc0:
             st, stop = start(chain), Stop("uncontrollable")
@@ -237,6 +240,79 @@ def primitive_ranges(hand: HandSpec, names: Iterable[str] | None = None, *, seed
             continue
         out[name] = PrimitiveRange(name, rs, ws, met)
     return out
+
+
+# ------------------------------------------------------------------------- witnesses
+def pose_at(hand: HandSpec, r: Range, key: str, twist) -> np.ndarray:
+    """The object displacement (palm units) at end ``key`` (``minus``/``plus``) of range ``r``
+    of ``twist``: ``exp(t·ξ)`` with ``ξ`` normalised as :func:`range_of` does."""
+    palm, _, rot = _normalised(hand, twist)
+    t = r.minus if key == "minus" else r.plus
+    return screws.exp6(palm * (np.radians(t) if rot else t))
+
+
+def witness_residual(hand: HandSpec, witness: dict[str, float], g: np.ndarray) -> float:
+    """The largest distance (palm units) between a fingertip's contact point, by forward
+    kinematics of the joints at ``witness`` (degrees, the hand's length unit), and the object's
+    contact point moved by ``g`` (a sliding contact: its distance from the tip's tangent
+    plane); a rigid contact also compares the frames (radians).
+
+    An independent check of a witness (it uses no part of the path follower):
+
+    >>> from handsearch.model.handfile import load_hand
+    >>> hand = load_hand("search_spaces/hands/2F-2RR.yaml")
+    >>> r = primitive_ranges(hand, ["slide_x"])["slide_x"].generators[0]
+    >>> g = pose_at(hand, r, "plus", [0, 0, 0, 1, 0, 0])
+    >>> witness_residual(hand, r.witness["plus"], g) < 1e-6
+    True
+    """
+    worst = 0.0
+    for f in hand.fingers:
+        tip = np.eye(4)
+        for j in f.joints:
+            for c, tw in zip(j.coordinates, j.twists()):
+                v = witness.get(c, 0.0)
+                turns = np.linalg.norm(tw[:3]) > ZERO_ROTATION
+                tip = tip @ screws.exp6(tw * (np.radians(v) if turns else v))
+        C = np.array([float(x) for x in f.contact.point])
+        gap = screws.act(g, C) - screws.act(tip, C)
+        if f.contact.type is ContactType.SLIDING:  # the object's point slides in the tip's tangent plane
+            n = tip[:3, :3] @ np.array([float(x) for x in f.contact.normal])
+            gap = (gap @ n) / np.linalg.norm(n)
+        worst = max(worst, float(np.linalg.norm(gap)))
+        if not f.contact.type.dof:  # welded: the frames too
+            worst = max(worst, float(np.linalg.norm(screws.log6(screws.inv(tip) @ g)[:3])))
+    return worst
+
+
+def trace(hand: HandSpec, twist, *, cap: float | None = None, points: int = 40) -> dict:
+    """The path of :func:`range_of` sampled at ``points`` parameters a sense: ``t`` (degrees or
+    length units), the joint values there, the :func:`witness_residual` of each sample, and
+    the range (for figures, as ``docs/ranges.md``'s)."""
+    ctx = _context(hand)
+    r = _range(ctx, twist, "ξ", cap)
+    palm, scaled, rot = _normalised(hand, twist)
+    L = ctx.chain.model.scale
+    ts, rows = [], []
+    for key, sense in (("minus", -1.0), ("plus", 1.0)):
+        end = abs(r.minus if key == "minus" else r.plus)
+        st = start(ctx.chain)
+        for u in np.linspace(0.0, end, points)[1:]:
+            target = np.radians(u) if rot else u / L
+            st2, stop = follow(ctx.chain, sense * scaled, target, 1e-6, None, state=st)
+            if stop.reason != "cap":
+                break
+            st = st2
+            ts.append(sense * u)
+            rows.append(_witness(ctx.chain, st))
+    ts.append(0.0)
+    rows.append(_witness(ctx.chain, start(ctx.chain)))
+    order = np.argsort(ts)
+    t = np.array(ts)[order]
+    rows = [rows[k] for k in order]
+    res = [witness_residual(hand, w, screws.exp6(palm * (np.radians(x) if rot else x))) for w, x in zip(rows, t)]
+    return {"t": t, "joints": {c: np.array([w[c] for w in rows]) for c in rows[0]}, "residual": np.array(res),
+            "range": r}
 
 
 # ------------------------------------------------------------------------------- JSON
