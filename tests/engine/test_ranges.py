@@ -256,7 +256,6 @@ def test_witnesses_hold_in_pinocchio_library_hands(path):
     assert _check_witnesses(load_hand(HANDS / path)) >= 4
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("path", sorted(p.name for p in (HANDS / "real").glob("*.yaml")))
 def test_witnesses_hold_in_pinocchio_real_hands(path):
     hand = load_hand(HANDS / "real" / path)
@@ -371,15 +370,82 @@ def test_translate_workspace_of_a_cartesian_hand_is_its_travel_box():
     for g, (lo, hi) in zip(r.generators, box):
         assert (g.minus, g.plus) == pytest.approx((lo, hi), abs=tol_of(g)), g.generator
         assert {e.reason for e in g.ends.values()} == {"limit"}
+    ws = r.workspace
+    # every node of the box of the one-parameter ranges is reached: the measure is the box's
+    assert ws.unit == "mm^3" and ws.grid["reached"] == ws.grid["cells_per_axis"] ** 3
+    assert ws.value == pytest.approx(np.prod([g.extent for g in r.generators]))
+    assert ws.value == pytest.approx(np.prod([hi - lo for lo, hi in box]), rel=1e-3)
+
+
+def test_a_diamond_workspace_counts_only_the_nodes_reached():
+    """One finger slides along (1, 1, 0) and (1, −1, 0) by ±4 mm: the object's translations
+    in the palm plane fill the diamond |x| + |y| ≤ 4√2, half the box of the x and y ranges;
+    the flood fill counts exactly the grid nodes inside it."""
+    a = 4
+    big = "limits: [-20, 20]"
+    text = CARTESIAN % "\n".join([
+        ("  - name: f1\n    joints: [{name: U1, type: P, axis: [1, 1, 0], limits: [-4, 4]}, "
+        "{name: V1, type: P, axis: [1, -1, 0], limits: [-4, 4]}, {name: Z1, type: P, axis: z, limits: [-3, 5]}]\n"
+        "    contact: {name: C1, type: point, point: [-20, 0, 50]}"),
+        *(f"  - name: f{i}\n    joints: [{{name: X{i}, type: P, axis: x, {big}}}, {{name: Y{i}, type: P, axis: y, "
+          f"{big}}}, {{name: Z{i}, type: P, axis: z, {big}}}]\n    contact: {{name: C{i}, type: point, point: {p}}}"
+          for i, p in ((2, [20, 0, 50]), (3, [0, 20, 50])))])
+    r = primitive_ranges(loads(text, "diamond.yaml"), ["translate"])["translate"]
+    gx, gy, gz = r.generators
+    assert (gx.minus, gx.plus) == pytest.approx((-a * math.sqrt(2), a * math.sqrt(2)), abs=tol_of(gx))
+    assert (gz.minus, gz.plus) == pytest.approx((-3, 5), abs=tol_of(gz))
     from handsearch.engine._ranges.workspace import axis_nodes
 
-    want, cells = 1.0, 1
-    for g, (lo, hi) in zip(r.generators, box):
-        x, w = axis_nodes(g.minus, g.plus, 4)
-        inside = (x >= lo - 1e-9) & (x <= hi + 1e-9)
-        want *= w[inside].sum()
-        cells *= int(inside.sum())
-    ws = r.workspace
-    assert ws.unit == "mm^3" and ws.grid["reached"] == cells
-    assert ws.value == pytest.approx(want)
-    assert ws.value == pytest.approx(np.prod([hi - lo for lo, hi in box]), rel=0.5)  # the box, to a cell
+    half = r.workspace.grid["cells_per_axis"] // 2
+    (x, wx), (y, wy), (_, wz) = (axis_nodes(g.minus, g.plus, half) for g in r.generators)
+    inside = np.abs(x)[:, None] + np.abs(y)[None, :] <= a * math.sqrt(2) + 1e-6
+    assert r.workspace.grid["reached"] == int(inside.sum()) * len(wz)
+    assert r.workspace.value == pytest.approx(float((wx[:, None] * wy[None, :])[inside].sum() * wz.sum()))
+    box = gx.extent * gy.extent * gz.extent
+    assert 0.4 < r.workspace.value / box < 0.75  # the diamond is half its box, to the grid's resolution
+
+
+def test_redundant_hand_is_never_worse_than_the_minimum_norm_path():
+    """The Allegro hand has 4 idle DOF: the reported range (joints held at a limit, a path
+    biased away from the limits, the longest kept) is at least the minimum-norm path's."""
+    from handsearch.engine import ranges as R
+    from handsearch.engine._ranges.path import follow
+
+    hand = load_hand(HANDS / "real" / "allegro.yaml")
+    got = primitive_ranges(hand, ["lift", "slide_x", "roll"], workspace=False)
+    ctx = R._context(hand)
+    longer = 0
+    for name, p in got.items():
+        g = p.generators[0]
+        _, scaled, rot = R._normalised(hand, basic_generators(hand)[g.generator])
+        base = R._baseline(ctx, scaled)
+        for key, sense in (("minus", -1.0), ("plus", 1.0)):
+            st, _ = follow(ctx.chain, sense * scaled, math.pi if rot else 1.0,
+                           R.ANGLE_TOL if rot else R.LENGTH_TOL, base)
+            plain = math.degrees(st.t) if rot else st.t * ctx.chain.model.scale
+            assert abs(getattr(g, key)) >= plain - tol_of(g), (name, key)
+            longer += abs(getattr(g, key)) > plain + tol_of(g)
+    assert longer >= 1  # holding a joint at its limit lets some motion go further
+
+
+def test_sliding_and_soft_contacts_give_witnessed_ranges():
+    """The 2F-2RR fingers with frictionless (sliding) and soft contacts: every end's witness
+    passes the independent forward-kinematics check (witness_residual)."""
+    from handsearch.engine.ranges import pose_at, witness_residual
+
+    base = (HANDS / "2F-2RR.yaml").read_text()
+    for kind in ("sliding", "soft"):
+        text = base.replace("type: point, point: [-15, 0, 60]", f"type: {kind}, point: [-15, 0, 60], normal: x")
+        text = text.replace("type: point, point: [15, 0, 60]", f"type: {kind}, point: [15, 0, 60], normal: -x")
+        hand = loads(text, f"{kind}.yaml")
+        rs = primitive_ranges(hand, ["lift", "slide_x", "pitch"], workspace=False)
+        gens = basic_generators(hand)
+        moved = 0
+        for p in rs.values():
+            g = p.generators[0]
+            for key in ("minus", "plus"):
+                assert witness_residual(hand, g.witness[key], pose_at(hand, g, key, gens[g.generator])) < 1e-6
+            moved += g.extent > 0
+        assert moved == {"sliding": 1, "soft": 3}[kind], kind
+        if kind == "sliding":  # between two frictionless vertical planes no motor lifts the object
+            assert rs["lift"].generators[0].ends["plus"].reason == "uncontrollable"
