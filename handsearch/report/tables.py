@@ -151,8 +151,9 @@ def _motion_text(r) -> str:
 #: what a table's range columns are (the legend of ranked.md and report.html)
 RANGE_LEGEND = ("how far the object goes along each primitive within the joint limits, t₋ … t₊ (degrees for "
                 "rotations, the space's length unit for translations), from the judge's full-precision "
-                "continuation, or the same engine for a search's trial; 'not computed': a row the judge has not "
-                "seen (an enumeration computes ranges for judged rows only)")
+                "continuation, or the same engine for a search's trial; '≈': the screen's estimate, on a row the "
+                "judge has not seen (minimal-norm path, control not checked); 'not computed': a workspace the "
+                "judge has not computed")
 
 
 def range_shown(df: pd.DataFrame) -> list[str]:
@@ -168,8 +169,8 @@ def _range_header(c: str) -> str:
 
 def _range_cell(r, c: str) -> str:
     """``−12.5 … +30.1`` (a range: its ends; ``°`` for a rotation, else the space's length
-    unit), the workspace's value; ``not computed`` where the row has none (an enumeration's
-    rows the judge has not seen)."""
+    unit; ``≈`` before it on a row only the screen has seen: its estimate), the workspace's
+    value; ``not computed`` where the row has none (workspaces the judge has not computed)."""
     v = r.get(c)
     if v is None or (isinstance(v, float) and not np.isfinite(v)) or str(v) == "":
         return "not computed"
@@ -180,7 +181,8 @@ def _range_cell(r, c: str) -> str:
     lib = LIBRARY.get(c[len("range_"):])
     u = "°" if lib is not None and lib.motion.startswith("R(") else ""
     lo, hi = float(r.get(f"{c}_minus")), float(r.get(f"{c}_plus"))
-    return f"{lo:+.4g}{u} … {hi:+.4g}{u}".replace("-", "−")
+    est = "≈" if str(r.get("stage", "")) in ("screen", "finite-screen") else ""  # the screen's estimate
+    return f"{est}{lo:+.4g}{u} … {hi:+.4g}{u}".replace("-", "−")
 
 
 def display_rows(df: pd.DataFrame, rows: int = MD_ROWS, details=(),

@@ -180,14 +180,17 @@ def _judged(text: str, seed: int = 0) -> tuple[dict, object]:
     cat = layouts.catalog(sp)
     L = np.array([[0, 1]], dtype=np.int64)
     row = ranking.screen_table(cat, L, screen(cat, L)).iloc[0]
-    assert np.isnan(row["range_lift"])  # the screen leaves the ranges to the judge
+    assert row["range_lift_minus"] <= 0 <= row["range_lift_plus"]  # the screen's estimate (the judge replaces it)
     vals, _ = judge_scores(cat, pd.Series(row), seed=seed)
+    vals["screen_row"] = row
     return vals, layouts.build_hand(cat, [0, 1], actuated=tuple(str(row["actuated"]).split()))
 
 
 def test_judge_gives_the_closed_form_lift_reach_with_its_witness():
     vals, _ = _judged(PLANAR)
     assert vals["range_lift_plus"] == pytest.approx(LIFT_REACH, abs=1e-4 * 75)
+    # the screen's batched estimate finds the same closed form (from below, to its tolerance)
+    assert vals["screen_row"]["range_lift_plus"] == pytest.approx(LIFT_REACH, abs=2e-4 * 75)
     res = vals["range_results"]["lift"]
     assert res["ends"]["plus"]["reason"] == "reach" and set(res["witness"]["plus"]) == {"A1", "B1", "A2", "B2"}
     assert vals["range_lift"] == pytest.approx(vals["range_lift_plus"] - vals["range_lift_minus"])
