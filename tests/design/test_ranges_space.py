@@ -117,7 +117,7 @@ fingers:
 object: {reference: [0, 0, 60]}
 actuation: all
 primitives: [{lift: {min_range: 1}}, slide_x, twist, writing]
-rank_by: [-range_lift, -primitives_met]
+rank_by: [-range_lift, -range_slide_x, -range_twist, -primitives_met]
 top: 1
 """
 
@@ -129,9 +129,12 @@ LIFT_REACH = math.sqrt(65**2 - 15**2) - 60
 def test_primitive_requirements_parse():
     sp = loads(PLANAR, "planar.yaml")
     assert sp.primitives[0].min_range == 1.0 and sp.primitives[1].min_range is None
-    assert [str(k) for k in sp.rank_by] == ["-range_lift", "-primitives_met"]
+    assert [str(k) for k in sp.rank_by] == ["-range_lift", "-range_slide_x", "-range_twist", "-primitives_met"]
     one, multi = sp.range_needs()
     assert one == ("lift", "slide_x", "twist") and multi == ()
+    only_lift = loads(PLANAR.replace("-range_slide_x, -range_twist, ", ""), "p.yaml")
+    assert only_lift.range_needs() == (("lift",), ())  # slide_x and twist are not asked for: not computed
+    assert only_lift.range_columns() == ("range_lift", "range_lift_minus", "range_lift_plus")
     assert "range_twist_minus" in sp.range_columns() and "workspace_writing" not in sp.range_columns()
     cons = loads(PLANAR + "constraints: {min_range_twist: 30, max_range_lift_minus: -2}\n", "p.yaml").constraints
     assert [(b.name, b.column, b.sign, b.bound) for b in cons.bounds()] == [
@@ -141,7 +144,8 @@ def test_primitive_requirements_parse():
 
 
 def test_a_space_asking_no_range_has_no_range_columns():
-    sp = loads(PLANAR.replace("{lift: {min_range: 1}}", "lift").replace("-range_lift, ", ""), "p.yaml")
+    sp = loads(PLANAR.replace("{lift: {min_range: 1}}", "lift").replace("-range_lift, -range_slide_x, -range_twist, ",
+                                                                         ""), "p.yaml")
     assert sp.range_needs() == ((), ()) and sp.range_columns() == ()
 
 
@@ -234,7 +238,8 @@ def test_search_trials_carry_the_ranges_and_the_judge_confirms_them(tmp_path):
 
     res = search("search_spaces/two_finger_continuous.yaml", trials=8, seed=3, out=tmp_path, top=2, report=False)
     df = res.table
-    cols = ["range_lift", "range_lift_minus", "range_lift_plus", "range_slide_x", "range_twist"]
+    cols = ["range_lift", "range_lift_minus", "range_lift_plus", "range_slide_x"]
+    assert "range_twist" not in df.columns  # twist is not asked a range of: not computed
     assert df[cols].notna().all().all()  # every trial has its ranges: the objectives are real numbers
     assert (df["range_lift_minus"] <= 0).all() and (df["range_lift_plus"] >= 0).all()
     # each trial was told its row's ranges, and the judge (top rows) found the same numbers

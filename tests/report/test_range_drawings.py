@@ -55,11 +55,13 @@ def test_range_figure_is_written_and_lines_name_the_ends(planar, tmp_path):
 def test_search_report_shows_the_ranges_and_their_drawings(tmp_path):
     from handsearch.design.search import search
 
-    search("search_spaces/two_finger_continuous.yaml", trials=6, seed=5, out=tmp_path, top=2)
+    search("search_spaces/two_finger_continuous.yaml", trials=8, seed=1, out=tmp_path, top=2)
     page = (tmp_path / "report.html").read_text(encoding="utf-8")
     md = (tmp_path / "ranked.md").read_text(encoding="utf-8")
     assert "lift range" in md and "range columns:" in md
     assert "lift range" in page and "how far it goes" in page
+    # rank 1 of this run lifts by less than the space's min_range (5 mm): lift is not met, and says why
+    assert "not as far as the space requires" in page
     drawn = sorted(p.name for p in (tmp_path / "figures").glob("ranges-rank-*.png"))
     assert drawn  # rank 1 of this run moves: it is drawn at the ends of its ranges
     for name in drawn:

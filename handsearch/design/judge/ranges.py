@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from handsearch.design.space import Space
+from handsearch.design.space.library import range_unit
 from handsearch.model.spec import HandSpec
 
 __all__ = ["RANGE_DIGITS", "apply_requirements", "range_scores"]
@@ -40,7 +41,8 @@ def range_scores(hand: HandSpec, space: Space, met: set[str] | None = None, seed
 
     Only the primitives in ``met`` (those the hand meets, before any required range; ``None``:
     all) are followed: the object cannot move along a primitive it does not meet while keeping
-    control of it, so that primitive's range and workspace are 0 without a computation.
+    control of it, so that primitive's range and workspace are 0 without a computation (its
+    ends say ``not met``).
     """
     one, multi = space.range_needs()
     if not one and not multi:
@@ -61,7 +63,21 @@ def range_scores(hand: HandSpec, space: Space, met: set[str] | None = None, seed
         pr = got.get(n)
         cols[f"workspace_{n}"] = _round(pr.workspace.value) if pr is not None and pr.workspace is not None else 0.0
     js = to_json(got)
-    return cols, js.get("ranges", js)
+    js = dict(js.get("ranges", js))
+    for n in one + multi:  # the ones not followed, in the engine's JSON shape: 0, and why
+        if n not in js:
+            js[n] = _not_met(n, hand.units, n in multi)
+    return cols, {n: js[n] for n in one + multi}
+
+
+def _not_met(name: str, units: str, multi: bool) -> dict:
+    """A primitive the layout does not meet, as :func:`range_scores` reports it: range 0, both
+    ends ``not met`` (it was not followed), no witness."""
+    end = {"reason": "not met", "joint": None, "bound": None}
+    if multi:
+        return {"generators": [], "workspace": {"value": 0.0, "unit": "", "grid": {}}, "met": False}
+    return {"generator": "", "unit": range_unit(name, units), "minus": 0.0, "plus": 0.0,
+            "ends": {"minus": end, "plus": dict(end)}, "witness": {}, "met": False}
 
 
 def apply_requirements(row: dict, space: Space) -> dict:

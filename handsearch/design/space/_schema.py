@@ -272,18 +272,21 @@ class Space:
 
     def range_needs(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """What ranges this space asks for: the one-parameter primitives whose ranges and the
-        multi-dimensional ones whose workspaces every row needs; ``((), ())`` (none: the
-        tables have no range columns) unless a primitive sets ``min_range`` or
-        ``min_workspace`` or a range column is in ``rank_by``, ``objectives`` or
-        ``constraints``.  Once asked, every one-parameter library primitive gets its range.
+        multi-dimensional ones whose workspaces every row needs -- those with ``min_range`` or
+        ``min_workspace``, and those with a range column in ``rank_by``, ``objectives`` or
+        ``constraints`` (each costs a continuation per row, so no other is computed);
+        ``((), ())`` when none: the tables then have no range columns.
+
+        >>> from handsearch.design.space import loads
+        >>> sp = loads("{name: s, fingers: 1, finger: {topologies: [R], axes: [z]}, "
+        ...            "primitives: [twist, {lift: {min_range: 2}}, slide_x, writing], rank_by: [-range_twist]}")
+        >>> sp.range_needs()
+        (('twist', 'lift'), ())
         """
-        cols = range_columns(self.primitives)
+        cols = set(range_columns(self.primitives))
         used = {k.column for k in (*self.rank_by, *self.objectives)} | {c for _, c, _, _ in self.constraints.ranges}
-        wanted = any(p.min_range is not None or p.min_workspace is not None for p in self.primitives) or \
-            bool(used & set(cols))
-        if not wanted:
-            return (), ()
-        one = tuple(p.name for p in self.primitives if f"range_{p.name}" in cols)
+        one = tuple(p.name for p in self.primitives if f"range_{p.name}" in cols and (
+            p.min_range is not None or {f"range_{p.name}", f"range_{p.name}_minus", f"range_{p.name}_plus"} & used))
         multi = tuple(p.name for p in self.primitives if f"workspace_{p.name}" in cols
                       and (p.min_workspace is not None or f"workspace_{p.name}" in used))
         return one, multi
