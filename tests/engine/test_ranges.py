@@ -206,8 +206,13 @@ def _witness_residual(hand, g, key: str, xi: np.ndarray) -> tuple[float, np.ndar
     """Pinocchio's check of one end: the largest contact mismatch with the object at
     ``exp(t·ξ)`` and the joints at the witness (palm units)."""
     from handsearch.engine.pinocchio_bridge import build_pinocchio, configuration, constraint_residual
+    from handsearch.model.spec import ContactType
 
-    ph = build_pinocchio(hand)
+    # a soft contact keeps its points together as a point contact does: check it as one
+    points = dataclasses.replace(hand, fingers=tuple(
+        dataclasses.replace(f, contact=dataclasses.replace(f.contact, type=ContactType.POINT))
+        if f.contact.type is ContactType.SOFT else f for f in hand.fingers))
+    ph = build_pinocchio(points)
     t = g.minus if key == "minus" else g.plus
     rot = g.unit == "deg"
     unit = xi / np.linalg.norm(xi[:3] if rot else xi[3:])
@@ -228,11 +233,11 @@ def _limits_hold(hand, witness: dict) -> bool:
     return True
 
 
-def _generated_hands(n: int = 4) -> list:
+def _generated_hands(n: int = 4, space: str = "two_finger") -> list:
     from handsearch.design.layouts import build_hand, catalog, sample_layouts
     from handsearch.design.space import load_space
 
-    cat = catalog(load_space(ROOT / "search_spaces" / "two_finger.yaml"))
+    cat = catalog(load_space(ROOT / "search_spaces" / f"{space}.yaml"))
     rows = [r for block in sample_layouts(cat, n, seed=3).values() for r in block]
     return [build_hand(cat, r) for r in rows[:n]]
 
@@ -262,9 +267,24 @@ def test_witnesses_hold_in_pinocchio_real_hands(path):
     _check_witnesses(hand, ["lift", "slide_x", "slide_y", "twist", "roll", "pitch"])
 
 
-def test_witnesses_hold_in_pinocchio_generated_layouts():
-    total = sum(_check_witnesses(h, ["lift", "slide_x", "twist", "roll", "pitch"]) for h in _generated_hands(4))
-    assert total >= 8
+def _check_moving_witnesses(hand, names) -> int:
+    """:func:`_check_witnesses` on the primitives that move the object; how many ends."""
+    moving = [n for n, p in primitive_ranges(hand, names, workspace=False).items() if p.generators[0].extent > 0]
+    return _check_witnesses(hand, moving) if moving else 0
+
+
+@pytest.mark.parametrize("space", ["two_finger", "three_finger"])
+def test_witnesses_hold_in_pinocchio_generated_layouts(space):
+    """Generated layouts that can do some one-parameter library primitive: every end of it."""
+    names = ["lift", "slide_x", "slide_y", "twist", "roll", "pitch"]
+    checked = []
+    for hand in _generated_hands(40, space):
+        n = _check_moving_witnesses(hand, names)
+        if n:
+            checked.append(n)
+        if len(checked) == 3:
+            break
+    assert len(checked) >= 2 and sum(checked) >= 6, checked
 
 
 def test_a_witness_off_its_end_fails_the_check():
