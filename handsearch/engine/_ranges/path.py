@@ -53,7 +53,9 @@ MAX_STEP = 0.15  #: largest step
 GROW = 1.6  #: growth of the step after a quick success
 INSIDE_TOL = 1e-6  #: a twist within this share of its length of a space lies in it
 END_STEPS = 8  #: a trial of at most this many tolerances that fails is examined for the end itself
-DIP = 0.1  #: a local minimum of the conditioning below this is examined for a singular crossing
+#: a local minimum of the conditioning below this, or below half its neighbours, is examined
+#: for a singular crossing
+DIP = 0.1
 
 
 @dataclass(frozen=True, slots=True)
@@ -379,7 +381,8 @@ def _follow(chain: Chain, twist: np.ndarray, cap: float, tol: float, base: Basel
         if theta is not None and stop is None:
             if lk is not None:
                 mu = conditioning(lk, base)
-                if len(hist) >= 2 and hist[-1][1] < min(hist[-2][1], mu) and hist[-1][1] < DIP:
+                low = min(hist[-2][1], mu) if len(hist) >= 2 else 0.0
+                if len(hist) >= 2 and hist[-1][1] < low and (hist[-1][1] < DIP or hist[-1][1] < low / 2):
                     s0 = hist[-2][0]
                     t_star = _crossing(chain, s0, cand.t, twist, tol, gain, base, hist[-2][1], mu)
                     if t_star is not None:
