@@ -469,3 +469,23 @@ def test_sliding_and_soft_contacts_give_witnessed_ranges():
         assert moved == {"sliding": 1, "soft": 3}[kind], kind
         if kind == "sliding":  # between two frictionless vertical planes no motor lifts the object
             assert rs["lift"].generators[0].ends["plus"].reason == "uncontrollable"
+
+
+def test_u_joint_limits_per_rotation_bound_the_range():
+    """``limits: [[lo1, hi1], [lo2, hi2]]`` on a U joint: the second rotation of U1 limited to
+    ±5° stops the lift where it turns 5°, the end naming the coordinate ``U1.2``."""
+    text = (HANDS / "3F-2UR1RR.yaml").read_text().replace(
+        "{name: U1, type: U, axes: [z, y], point: [-30, 0, 0]}",
+        "{name: U1, type: U, axes: [z, y], point: [-30, 0, 0], limits: [[-1, 1], [-0.0872664626, 0.0872664626]]}")
+    hand = loads(text, "u-limits.yaml")
+    assert hand.joints[0].coordinate_limits()[1] == pytest.approx((-0.0872664626, 0.0872664626))
+    from handsearch.model.handfile import dump_hand
+
+    assert loads(dump_hand(hand), "again.yaml").joints[0].limits == hand.joints[0].limits  # written back
+    g = primitive_ranges(hand, ["lift"], workspace=False)["lift"].generators[0]
+    end = g.ends["plus"]
+    assert (end.reason, end.joint, end.bound) == ("limit", "U1.2", "upper")
+    assert g.witness["plus"]["U1.2"] == pytest.approx(5.0, abs=0.25)
+    assert 0 < g.plus < 3.2449  # short of the free lift's straight fingers
+    with pytest.raises(Exception, match=r"limits: must be \[\[lower1, upper1\], \[lower2, upper2\]\]"):
+        loads(text.replace("[[-1, 1], [-0.0872664626, 0.0872664626]]", "[-1, 1]"), "bad.yaml")
