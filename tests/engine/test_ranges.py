@@ -206,8 +206,13 @@ def _witness_residual(hand, g, key: str, xi: np.ndarray) -> tuple[float, np.ndar
     """Pinocchio's check of one end: the largest contact mismatch with the object at
     ``exp(t·ξ)`` and the joints at the witness (palm units)."""
     from handsearch.engine.pinocchio_bridge import build_pinocchio, configuration, constraint_residual
+    from handsearch.model.spec import ContactType
 
-    ph = build_pinocchio(hand)
+    # a soft contact keeps its points together as a point contact does: check it as one
+    points = dataclasses.replace(hand, fingers=tuple(
+        dataclasses.replace(f, contact=dataclasses.replace(f.contact, type=ContactType.POINT))
+        if f.contact.type is ContactType.SOFT else f for f in hand.fingers))
+    ph = build_pinocchio(points)
     t = g.minus if key == "minus" else g.plus
     rot = g.unit == "deg"
     unit = xi / np.linalg.norm(xi[:3] if rot else xi[3:])
@@ -228,11 +233,11 @@ def _limits_hold(hand, witness: dict) -> bool:
     return True
 
 
-def _generated_hands(n: int = 4) -> list:
+def _generated_hands(n: int = 4, space: str = "two_finger") -> list:
     from handsearch.design.layouts import build_hand, catalog, sample_layouts
     from handsearch.design.space import load_space
 
-    cat = catalog(load_space(ROOT / "search_spaces" / "two_finger.yaml"))
+    cat = catalog(load_space(ROOT / "search_spaces" / f"{space}.yaml"))
     rows = [r for block in sample_layouts(cat, n, seed=3).values() for r in block]
     return [build_hand(cat, r) for r in rows[:n]]
 
@@ -262,9 +267,24 @@ def test_witnesses_hold_in_pinocchio_real_hands(path):
     _check_witnesses(hand, ["lift", "slide_x", "slide_y", "twist", "roll", "pitch"])
 
 
-def test_witnesses_hold_in_pinocchio_generated_layouts():
-    total = sum(_check_witnesses(h, ["lift", "slide_x", "twist", "roll", "pitch"]) for h in _generated_hands(4))
-    assert total >= 8
+def _check_moving_witnesses(hand, names) -> int:
+    """:func:`_check_witnesses` on the primitives that move the object; how many ends."""
+    moving = [n for n, p in primitive_ranges(hand, names, workspace=False).items() if p.generators[0].extent > 0]
+    return _check_witnesses(hand, moving) if moving else 0
+
+
+@pytest.mark.parametrize("space", ["two_finger", "three_finger"])
+def test_witnesses_hold_in_pinocchio_generated_layouts(space):
+    """Generated layouts that can do some one-parameter library primitive: every end of it."""
+    names = ["lift", "slide_x", "slide_y", "twist", "roll", "pitch"]
+    checked = []
+    for hand in _generated_hands(40, space):
+        n = _check_moving_witnesses(hand, names)
+        if n:
+            checked.append(n)
+        if len(checked) == 3:
+            break
+    assert len(checked) >= 2 and sum(checked) >= 6, checked
 
 
 def test_a_witness_off_its_end_fails_the_check():
@@ -449,3 +469,23 @@ def test_sliding_and_soft_contacts_give_witnessed_ranges():
         assert moved == {"sliding": 1, "soft": 3}[kind], kind
         if kind == "sliding":  # between two frictionless vertical planes no motor lifts the object
             assert rs["lift"].generators[0].ends["plus"].reason == "uncontrollable"
+
+
+def test_u_joint_limits_per_rotation_bound_the_range():
+    """``limits: [[lo1, hi1], [lo2, hi2]]`` on a U joint: the second rotation of U1 limited to
+    ±5° stops the lift where it turns 5°, the end naming the coordinate ``U1.2``."""
+    text = (HANDS / "3F-2UR1RR.yaml").read_text().replace(
+        "{name: U1, type: U, axes: [z, y], point: [-30, 0, 0]}",
+        "{name: U1, type: U, axes: [z, y], point: [-30, 0, 0], limits: [[-1, 1], [-0.0872664626, 0.0872664626]]}")
+    hand = loads(text, "u-limits.yaml")
+    assert hand.joints[0].coordinate_limits()[1] == pytest.approx((-0.0872664626, 0.0872664626))
+    from handsearch.model.handfile import dump_hand
+
+    assert loads(dump_hand(hand), "again.yaml").joints[0].limits == hand.joints[0].limits  # written back
+    g = primitive_ranges(hand, ["lift"], workspace=False)["lift"].generators[0]
+    end = g.ends["plus"]
+    assert (end.reason, end.joint, end.bound) == ("limit", "U1.2", "upper")
+    assert g.witness["plus"]["U1.2"] == pytest.approx(5.0, abs=0.25)
+    assert 0 < g.plus < 3.2449  # short of the free lift's straight fingers
+    with pytest.raises(Exception, match=r"limits: must be \[\[lower1, upper1\], \[lower2, upper2\]\]"):
+        loads(text.replace("[[-1, 1], [-0.0872664626, 0.0872664626]]", "[-1, 1]"), "bad.yaml")
