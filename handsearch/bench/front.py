@@ -5,7 +5,9 @@ space (``three_finger``: lengths in three steps) and judges its top, taking ``W`
 then ``search`` runs on the continuous space (``three_finger_continuous``: the same
 chains, axes, contacts and motors, plus continuous lengths, tilts, contact height and palm
 radius) for the same ``W`` seconds.  Both fronts are taken on the continuous space's
-``objectives`` over feasible rows, and :func:`bench_front` reports, per seed:
+``objectives`` over feasible rows (when those ask for ranges, which the discrete sample has
+not, on :data:`TOPOLOGY_OBJECTIVES`: the search then runs on a copy of the space with those
+objectives), and :func:`bench_front` reports, per seed:
 
 * the hypervolume of each front (:func:`handsearch.design.search.hypervolume.hypervolume`,
   the one the search's convergence plot uses; objectives in minimisation form, reference
@@ -33,7 +35,7 @@ from handsearch.errors import HandsearchError
 if TYPE_CHECKING:  # pragma: no cover - types only
     import pandas as pd
 
-__all__ = ["bench_front", "dominated_share"]
+__all__ = ["TOPOLOGY_OBJECTIVES", "bench_front", "dominated_share"]
 
 
 def dominated_share(front: np.ndarray, other: np.ndarray) -> float:
@@ -67,15 +69,52 @@ def _front(v: np.ndarray) -> np.ndarray:
 def bench_front(continuous: str = "search_spaces/three_finger_continuous.yaml",
                 discrete: str = "search_spaces/three_finger.yaml", samples: int = 2000, seeds: int = 1,
                 first_seed: int = 0, jobs: int = 1) -> pd.DataFrame:
-    """One row per seed (see the module docstring)."""
+    """One row per seed (see the module docstring).  A continuous space that asks for ranges
+    is compared on :data:`TOPOLOGY_OBJECTIVES` (a copy of it with those objectives)."""
+    from handsearch.design.space import load_space
+
+    sp = load_space(continuous, search=True)
+    with tempfile.TemporaryDirectory() as d:
+        if sp.range_columns():  # the sample has no ranges: compare on the topology objectives
+            continuous, sp = _without_ranges(continuous, d), None
+            sp = load_space(continuous, search=True)
+        return _bench_front(continuous, sp, discrete, samples, seeds, first_seed, jobs)
+
+
+#: the objectives the front is compared on when the continuous space's ask for ranges (which the
+#: discrete sample has not: its space has no limits): the topology figures both tables have
+TOPOLOGY_OBJECTIVES = "[-primitives_met, n_actuators, -dexterity]"
+
+
+def _without_ranges(path: str, folder: str) -> str:
+    """A copy of the space file ``path`` in ``folder`` with :data:`TOPOLOGY_OBJECTIVES` and its
+    ``rank_by`` without range columns (the same search parameters: the same draws)."""
+    import re
+    from pathlib import Path
+
+    lines = []
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        if line.startswith("objectives:"):
+            line = f"objectives: {TOPOLOGY_OBJECTIVES}"
+        elif line.startswith("rank_by:"):
+            line = re.sub(r"\s*-?(range|workspace)_\w+,?", "", line)
+        lines.append(line)
+    out = Path(folder) / Path(path).name
+    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return str(out)
+
+
+def _bench_front(continuous: str, sp, discrete: str, samples: int, seeds: int, first_seed: int,
+                 jobs: int) -> pd.DataFrame:
     import pandas as pd
 
     from handsearch.design.exhaustive import enumerate_space
     from handsearch.design.search import search
     from handsearch.design.search.hypervolume import hypervolume
-    from handsearch.design.space import load_space
 
-    sp = load_space(continuous, search=True)
+    if sp.range_columns():
+        raise HandsearchError(f"{continuous}: the front is compared with a sample that has no ranges: give a space "
+                              f"whose objectives, rank_by and primitives ask for none")
     if not sp.objectives:
         raise HandsearchError(f"{continuous}: objectives: the front needs the space's objectives (none given)")
     for k in sp.objectives:

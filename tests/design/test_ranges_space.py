@@ -245,13 +245,15 @@ def test_search_trials_carry_the_ranges_and_the_judge_confirms_them(tmp_path):
     assert "range_twist" not in df.columns  # twist is not asked a range of: not computed
     assert df[cols].notna().all().all()  # every trial has its ranges: the objectives are real numbers
     assert (df["range_lift_minus"] <= 0).all() and (df["range_lift_plus"] >= 0).all()
-    # each trial was told its row's ranges, and the judge (top rows) found the same numbers
+    # each trial was told its row's ranges: the screen's estimate; the judge replaced them on the
+    # rows it judged by the engine's, which the estimate equals to its tolerance (mm)
     by_key = {r["key"]: r for r in df.to_dict("records")}
     told = [t for t in res.study.trials if t.values is not None]
     assert len(told) == 8
     for t in told:
         row = by_key[t.user_attrs["key"]]
-        assert t.values == pytest.approx([-row["range_lift"], -row["range_slide_x"]])
+        judged = row["stage"] in ("verified", "full")
+        assert t.values == pytest.approx([-row["range_lift"], -row["range_slide_x"]], abs=0.05 if judged else 1e-12)
     top = df.iloc[0]
     assert top["stage"] in ("verified", "full")
     sp = load_space("search_spaces/two_finger_continuous.yaml", search=True)
@@ -264,7 +266,7 @@ def test_search_trials_carry_the_ranges_and_the_judge_confirms_them(tmp_path):
     assert top["range_lift_minus"] == pytest.approx(lift.minus, rel=1e-5, abs=1e-9)
 
 
-def test_enumerate_ranks_by_range_among_judged_rows_and_says_not_computed(tmp_path):
+def test_enumerate_ranks_by_range_and_marks_the_estimates(tmp_path):
     from handsearch.cli import main
 
     space = tmp_path / "rr.yaml"
@@ -279,11 +281,11 @@ def test_enumerate_ranks_by_range_among_judged_rows_and_says_not_computed(tmp_pa
     df = pd.read_csv(out / "ranked.csv")
     judged = df["stage"].isin(["verified", "full"])
     assert judged.head(3).all() and df.loc[judged, "range_lift"].notna().all()
-    assert df.loc[~judged, "range_lift"].isna().all()  # never an unconfirmed range
+    assert df.loc[~judged, "range_lift"].notna().all()  # the screen's estimate, shown as one (≈)
     top = df.loc[judged, "range_lift"].tolist()
     assert top == sorted(top, reverse=True)
     md = (out / "ranked.md").read_text(encoding="utf-8")
-    assert "lift range" in md and ("not computed" in md or judged.all())
+    assert "lift range" in md and ("≈" in md or judged.all())
 
 
 def test_a_symmetry_that_turns_a_ranked_range_end_is_not_used():

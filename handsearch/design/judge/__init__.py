@@ -8,6 +8,6 @@ of the judged rows and of a search's trials.
 
 from __future__ import annotations
 
-from handsearch.design.judge._scores import full_scores, judge_scores, trial_ranges
+from handsearch.design.judge._scores import full_scores, judge_scores, trial_workspaces
 
-__all__ = ["full_scores", "judge_scores", "trial_ranges"]
+__all__ = ["full_scores", "judge_scores", "trial_workspaces"]

@@ -13,7 +13,7 @@ from handsearch.design.space import Space
 from handsearch.design.space import primitives as prim
 from handsearch.engine import numeric
 
-__all__ = ["full_scores", "judge_scores", "trial_ranges"]
+__all__ = ["full_scores", "judge_scores", "trial_workspaces"]
 
 
 def judge_scores(cat: Catalog, row: pd.Series, seed: int = 0) -> tuple[dict, numeric.NumericFigures]:
@@ -65,16 +65,17 @@ def _judge(hand, space: Space, seed: int) -> tuple[dict, numeric.NumericFigures]
     return out, fig
 
 
-def trial_ranges(cat: Catalog, row: dict, seed: int = 0) -> dict:
-    """A screened row (a search trial) with the range columns its space asks for, from the
-    same full-precision engine as the judge (:func:`~handsearch.design.judge.ranges.range_scores`,
-    the same seed: the judge finds the same numbers), its primitives short of a required
-    range taken away.  The primitives followed are the row's (the screen's, after the
-    batched finite test); the row is returned as is when the space asks for no range."""
-    if cat.space.range_needs() == ((), ()):
+def trial_workspaces(cat: Catalog, row: dict, seed: int = 0) -> dict:
+    """A screened row (a search trial) with the workspace columns its space asks for, from the
+    judge's engine (:func:`~handsearch.design.judge.ranges.range_scores`, the same seed: the
+    judge finds the same numbers), its primitives short of a required workspace taken away;
+    the row as is when the space asks for none.  (Its one-parameter ranges are the screen's
+    estimate: :mod:`handsearch.design.screen._range_estimate`.)  The primitives followed are
+    the row's (the screen's, after the batched finite test)."""
+    if not cat.space.range_needs()[1]:
         return row
     met = {n for n in str(row.get("primitives") or "").split(";") if n}
-    cols, _ = range_scores(_hand(cat, pd.Series(row)), cat.space, met, seed=seed)
+    cols, _ = range_scores(_hand(cat, pd.Series(row)), cat.space, met, seed=seed, workspaces_only=True)
     return apply_requirements({**row, **cols}, cat.space)
 
 

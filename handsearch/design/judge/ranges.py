@@ -33,7 +33,8 @@ def _round(x: float) -> float:
     return float(np.format_float_positional(x, precision=RANGE_DIGITS, unique=False, fractional=False, trim="k"))
 
 
-def range_scores(hand: HandSpec, space: Space, met: set[str] | None = None, seed: int = 0) -> tuple[dict, dict]:
+def range_scores(hand: HandSpec, space: Space, met: set[str] | None = None, seed: int = 0,
+                 workspaces_only: bool = False) -> tuple[dict, dict]:
     """The range columns of ``hand`` that ``space`` asks for, and the engine's JSON of them
     (by primitive: ends, reasons, witnesses, as :func:`handsearch.engine.ranges.to_json`'s
     ``"ranges"``); ``({}, {})`` when the
@@ -42,9 +43,11 @@ def range_scores(hand: HandSpec, space: Space, met: set[str] | None = None, seed
     Only the primitives in ``met`` (those the hand meets, before any required range; ``None``:
     all) are followed: the object cannot move along a primitive it does not meet while keeping
     control of it, so that primitive's range and workspace are 0 without a computation (its
-    ends say ``not met``).
+    ends say ``not met``).  ``workspaces_only``: the ``workspace_<p>`` columns alone.
     """
     one, multi = space.range_needs()
+    if workspaces_only:  # a search trial: its one-parameter ranges are the screen's estimate
+        one = ()
     if not one and not multi:
         return {}, {}
     from handsearch.engine.ranges import primitive_ranges, to_json

@@ -32,8 +32,7 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True, row
 
     ``ranges``: estimate the ranges the space asks for (``range_<p>`` columns, see
     :mod:`~handsearch.design.screen._range_estimate`) and take away a primitive whose
-    estimate misses its ``min_range``; a search, which computes them per trial with the
-    judge's engine, passes ``False``.
+    estimate misses its ``min_range`` (``False``: leave them out, as for a space asking none).
 
     ``seed`` seeds the generic-configuration steps (one generator per call: screen a
     fixed chunk with a fixed seed for reproducible rows); ``row_seeds`` (``B`` seeds, any

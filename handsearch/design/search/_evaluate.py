@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from handsearch.design import ranking
-from handsearch.design.judge import full_scores, trial_ranges
+from handsearch.design.judge import full_scores, trial_workspaces
 from handsearch.design.judge.cache import normalise
 from handsearch.design.screen import finite_refuted, screen
 from handsearch.design.search.objectives import constraints_ok, objective_values
@@ -63,7 +63,7 @@ def screen_part(task: ScreenPart) -> list[tuple[str, dict]]:
 
     def table(rows: slice, batched: bool) -> pd.DataFrame:
         fault_hook(keys[rows], batched)
-        df = ranking.screen_table(cat, L[rows], screen(cat, L[rows], row_seeds=seeds[rows], ranges=False))
+        df = ranking.screen_table(cat, L[rows], screen(cat, L[rows], row_seeds=seeds[rows]))
         mask = df[ranking.primitive_columns(sp)].to_numpy(bool)
         worth = np.ones(len(df), bool) if task.line is None else \
             np.array([objective_values(sp, r)[0] >= task.line for r in df.to_dict("records")])
@@ -71,11 +71,11 @@ def screen_part(task: ScreenPart) -> list[tuple[str, dict]]:
         if len(tested):  # the batched finite test clears first-order false positives, as in enumerate
             ranking.apply_refuted(df, tested, finite_refuted(cat, L[rows][tested], seed=task.seed,
                                                              mask=mask[tested]), sp)
-        if ranged:  # the ranges the space asks for, per trial, by the judge's engine
-            df = pd.DataFrame([trial_ranges(cat, r, seed=task.seed) for r in df.to_dict("records")])
-        return df
+        if workspaces:  # the workspaces a space asks for, per trial, by the judge's engine (no estimate)
+            df = pd.DataFrame([trial_workspaces(cat, r, seed=task.seed) for r in df.to_dict("records")])
+        return df  # one-parameter ranges: the screen's estimate (the judge's engine for the rows it judges)
 
-    ranged = bool(sp.range_columns())
+    workspaces = bool(sp.range_needs()[1])
 
     # a row's figures depend on its layout and seed only: screened alone (when the batch
     # raised) it gets the batch's figures; a row that raises alone too comes back failed
