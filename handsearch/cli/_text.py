@@ -205,7 +205,12 @@ def result_table(df, names: list[str], wide: bool = False, width: int | None = N
     names = [n for n in names if n in df.columns]
     if not len(df) or not names:
         return []
-    return table(df[names].head(head), [RESULT_COLUMNS.get(n, Column(n)) for n in names], width, wide)
+    if "primitives_met" in names:  # a space asking for ranges: each range's extent after the primitives
+        at = names.index("primitives_met") + 1
+        names[at:at] = [c for c in df.columns if c.startswith("range_") and not c.endswith(("_minus", "_plus"))]
+    cols = [RESULT_COLUMNS.get(n) or (Column(n, ">", n[len("range_"):], f"{n[len('range_'):]} range")
+                                      if n.startswith("range_") else Column(n)) for n in names]
+    return table(df[names].head(head), cols, width, wide)
 
 
 def _line(values: list[str], columns: list[Column], widths: list[int], sep: str) -> str:
