@@ -44,6 +44,10 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--layout-timeout", type=float, default=defaults.LAYOUT_TIMEOUT, metavar="S",
                    help="time limit of one layout's judge or full analysis, seconds (0: none; default 600); "
                    "a layout past it, or whose analysis fails, is recorded as failed and the run goes on")
+    p.add_argument("--cluster", default=None, metavar="ADDRESS",
+                   help="run the tasks on a Dask cluster: tcp://HOST:PORT (a running dask scheduler) or local:N "
+                   "(N local worker processes); this command is the client and writes the outputs "
+                   "(docs/cluster.md; needs handsearch[cluster])")
     p.add_argument("--chunk-size", type=int, default=defaults.CHUNK, help=argparse.SUPPRESS)
 
 
@@ -57,12 +61,17 @@ def run(args) -> int:
         raise HandsearchError(f"--judge-limit must be >= 0, got {args.judge_limit}")
     if args.time_limit is not None and not args.time_limit >= 0:
         raise HandsearchError(f"--time-limit must be >= 0 seconds, got {args.time_limit}")
+    if args.cluster is not None:
+        from handsearch.design.exhaustive import parse_address
+
+        parse_address(args.cluster)
     from handsearch.design import exhaustive
 
     res = exhaustive.enumerate_space(args.space, args.out, args.jobs, args.top, args.seed, args.limit,
                                    progress=not args.no_progress, chunk_size=args.chunk_size,
                                    layout_timeout=args.layout_timeout or None,
-                                   judge_limit=args.judge_limit, time_limit=args.time_limit)
+                                   judge_limit=args.judge_limit, time_limit=args.time_limit,
+                                   cluster=args.cluster)
     c, t = res.counts, res.timings
     cached = c["screened"] - c["screened_now"]
     print(f"{args.space}: {c['raw']} raw option combinations, {c['candidates']} candidates, "

@@ -38,13 +38,18 @@ Stages:
 
 Spaces with ``sample: N`` are sampled instead (N seeded random layouts, deduped by key).
 
-``_tasks`` (the screen stage and the checkpoint), ``_refine`` (:class:`Refiner`), ``_run``
-(:func:`enumerate_space`).
+With ``cluster`` (``--cluster ADDRESS``), the same tasks run on a Dask cluster's workers and
+this process is the client: :class:`ClusterPool` (``_cluster``) has the pool's interface, the
+chunks stream into the client's checkpoint, and the table is the table of ``--jobs 1``.
+
+``_tasks`` (the screen stage and the checkpoint), ``_refine`` (:class:`Refiner`), ``_cluster``
+(:class:`ClusterPool`), ``_run`` (:func:`enumerate_space`).
 """
 
 from __future__ import annotations
 
 from handsearch.design.defaults import CHUNK, LAYOUT_TIMEOUT
+from handsearch.design.exhaustive._cluster import ClusterMismatch, ClusterPool, ClusterUnavailable, parse_address
 from handsearch.design.exhaustive._refine import (
            FINITE_BATCH,
            FINITE_BATCH_MAX,
@@ -62,8 +67,12 @@ __all__ = [
            "LAYOUT_TIMEOUT",
            "SAMPLE_CHUNK",
            "WINDOW",
+           "ClusterMismatch",
+           "ClusterPool",
+           "ClusterUnavailable",
            "Refiner",
            "RunSummary",
            "enumerate_space",
+           "parse_address",
            "top_warning",
 ]

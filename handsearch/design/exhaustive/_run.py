@@ -13,6 +13,7 @@ import pandas as pd
 from handsearch.core.files import ensure_dir
 from handsearch.design import export, layouts, ranking
 from handsearch.design.defaults import CHUNK, LAYOUT_TIMEOUT
+from handsearch.design.exhaustive._cluster import ClusterPool, screen_stream
 from handsearch.design.exhaustive._refine import Refiner, top_warning
 from handsearch.design.exhaustive._tasks import kernel_path, prepare_checkpoint, screen_stage, tasks
 from handsearch.design.screen import SCREEN_VERSION
@@ -85,6 +86,14 @@ class _Run(NamedTuple):
     layout_timeout: float | None
     judge_limit: int | None
     time_limit: float | None
+    cluster: str | None = None
+
+
+def _pool(run: _Run, cluster: str | None) -> Pool | ClusterPool:
+    """The run's workers: ``jobs`` local processes, or the Dask cluster at ``cluster``."""
+    if cluster:
+        return ClusterPool(cluster, run.space_path, run.space, run.layout_timeout)
+    return Pool(run.jobs, run.space, run.layout_timeout)
 
 
 def _timings(run: _Run, t0: float, t_cat: float, t_screen: float, screened_now: int, ref: Refiner,
@@ -102,7 +111,8 @@ def _manifest(run: _Run, cat: layouts.Catalog, summary: RunSummary, versions: di
     manifest = {
         "space": str(run.space_path), "space_name": sp.name, "space_sha256": sp.digest, "seed": run.seed,
         "top": run.top, "limit": run.limit, "judge_limit": run.judge_limit, "time_limit": run.time_limit,
-        "jobs": run.jobs, "chunk_size": run.chunk_size, "mode": "sample" if sp.sample else "exhaustive",
+        "jobs": run.jobs, **({"cluster": run.cluster} if run.cluster else {}), "chunk_size": run.chunk_size,
+        "mode": "sample" if sp.sample else "exhaustive",
         "symmetries": [s.name for s in cat.symmetries], "counts": summary.counts, "timings": summary.timings,
         "versions": versions, "columns": list(summary.table.columns),
         "rank_by": [str(k) for k in sp.rank_by], "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -126,6 +136,7 @@ def enumerate_space(
     layout_timeout: float | None = LAYOUT_TIMEOUT,
     judge_limit: int | None = None,
     time_limit: float | None = None,
+    cluster: str | None = None,
 ) -> RunSummary:
     """Screen every layout of the design-space file ``space``, rank, verify the top, write
     the outputs (see :mod:`handsearch.design.exhaustive`); returns the ranked table.
@@ -137,7 +148,9 @@ def enumerate_space(
     ``judge_limit`` (layouts judged at most) and ``time_limit`` (seconds of refinement and
     full analysis, checked between batches) stop the refinement early: the counts then say
     ``top_stable: false`` and ``stopped_by``, and every output warns.  ``progress`` draws
-    progress bars on stderr (the command line's default).
+    progress bars on stderr (the command line's default).  ``cluster`` (``tcp://HOST:PORT``
+    or ``local:N``) runs the tasks on a Dask cluster instead of ``jobs`` local processes
+    (:mod:`handsearch.design.exhaustive._cluster`): the same table.
     """
     t0 = time.perf_counter()
     sp = load_space(space)
@@ -151,11 +164,14 @@ def enumerate_space(
     todo, total = tasks(cat, seed, chunk_size, limit)
     t_cat = time.perf_counter() - t0
 
-    with Pool(jobs, sp, layout_timeout) as pool:
+    with _pool(run, cluster) as pool:
+        run = run._replace(jobs=pool.jobs, cluster=cluster)
+        stream = (lambda todo: screen_stream(pool, todo, ck)) if cluster else None
         path = kernel_path(pool)
         prepare_checkpoint(ck, {"space": sp.digest, "seed": seed, "chunk_size": chunk_size, "limit": limit,
                                 "tasks": len(todo), "screen": SCREEN_VERSION, "kernels": path})
-        df, screened_now, streamed_now, t_screen, screen_failed = screen_stage(sp, todo, total, ck, pool, progress)
+        df, screened_now, streamed_now, t_screen, screen_failed = screen_stage(sp, todo, total, ck, pool, progress,
+                                                                               stream)
         t2 = time.perf_counter()
         ref = Refiner(sp, df, ck, pool, seed, top, progress, judge_limit, time_limit)
         ranked = ref.refine()

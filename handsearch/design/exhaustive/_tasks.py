@@ -9,6 +9,7 @@ import os
 import shutil
 import sys
 import time
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import NamedTuple
 
@@ -116,7 +117,8 @@ def screen_task(task: ScreenTask) -> pd.DataFrame:
     return df
 
 
-def _chunk_file(ck: Path, index: int) -> Path:
+def chunk_file(ck: Path, index: int) -> Path:
+    """The checkpoint file of chunk ``index``."""
     return ck / f"chunk-{index:06d}.parquet"
 
 
@@ -125,7 +127,7 @@ def screen_chunk(job: ScreenJob) -> tuple[int, int]:
     killed run never leaves part of a chunk), so the parent neither unpickles nor writes
     them.  Returns the chunk's index and row count."""
     df = screen_task(job.task)
-    atomic_parquet(df, _chunk_file(job.checkpoint, job.task.index))
+    atomic_parquet(df, chunk_file(job.checkpoint, job.task.index))
     return job.task.index, len(df)
 
 
@@ -185,26 +187,33 @@ def kernel_path(pool: Pool) -> str:
     return path
 
 
-def screen_stage(space: Space, todo_all: list[ScreenTask], total: int, ck: Path, pool: Pool, progress: bool):
+def screen_stage(space: Space, todo_all: list[ScreenTask], total: int, ck: Path, pool: Pool, progress: bool,
+                 stream: Callable[[list[ScreenTask]], Iterable[tuple[int, int]]] | None = None):
     """Screen the tasks the checkpoint lacks (each written as it finishes), then read every
-    chunk back.  Returns the rows, the rows and candidates screened by this invocation (a
-    resumed run counts the checkpoint's apart), the screen's wall time and the reasons of
-    the rows the screen failed on (``stage = 'failed'``), by key."""
+    chunk back.  ``stream(tasks)`` screens them elsewhere (a cluster: it yields each chunk's
+    index and rows once written, in any order); by default ``pool`` screens them, in order.
+    Returns the rows, the rows and candidates screened by this invocation (a resumed run
+    counts the checkpoint's apart), the screen's wall time and the reasons of the rows the
+    screen failed on (``stage = 'failed'``), by key."""
     from handsearch.design.progress import Bar  # its rate (ETA) excludes the first chunk: compilation
 
-    done = {t.index for t in todo_all if _chunk_file(ck, t.index).exists()}
+    done = {t.index for t in todo_all if chunk_file(ck, t.index).exists()}
     todo = [t for t in todo_all if t.index not in done]
     bar = Bar(total=total, initial=sum(t.size for t in todo_all if t.index in done), unit="layout",
               file=sys.stderr, disable=not progress, desc=f"screen {space.name}", dynamic_ncols=True)
     t1 = time.perf_counter()
     sizes = {t.index: t.size for t in todo_all}
     screened_now = 0
-    results = pool.map(screen_chunk, [ScreenJob(t, ck) for t in todo])
+    results = pool.map(screen_chunk, [ScreenJob(t, ck) for t in todo]) if stream is None else stream(todo)
+    n_done, n_all = len(done), len(todo_all)
+    workers = getattr(pool, "workers", lambda: pool.jobs)
     # each chunk is read back as soon as it is written: with workers, while they screen others
-    frames = {i: pd.read_parquet(_chunk_file(ck, i)) for i in sorted(done)}
+    frames = {i: pd.read_parquet(chunk_file(ck, i)) for i in sorted(done)}
     for index, rows in results:
-        frames[index] = pd.read_parquet(_chunk_file(ck, index))
+        frames[index] = pd.read_parquet(chunk_file(ck, index))
         screened_now += rows
+        n_done += 1
+        bar.set_postfix_str(f"chunks {n_done}/{n_all}, workers {workers()}", refresh=False)
         bar.update(sizes[index])
     bar.close()
     t_screen = time.perf_counter() - t1
