@@ -48,6 +48,15 @@ def _arguments(p: argparse.ArgumentParser) -> None:
                    help="run the tasks on a Dask cluster: tcp://HOST:PORT (a running dask scheduler) or local:N "
                    "(N local worker processes); this command is the client and writes the outputs "
                    "(docs/cluster.md; needs handsearch[cluster])")
+    p.add_argument("--keep", choices=("auto", "all", "top"), default="auto",
+                   help="rows the table keeps: all (every screened row, spaces up to about 10^8), top (bounded "
+                   "memory and disk: the rows that can still reach the top), auto (top above 10^7 candidates; "
+                   "the default); histogram.csv counts every row's score either way")
+    p.add_argument("--plan", action="store_true",
+                   help="do not run: print the candidates, unique layouts, the screen rate measured here on a "
+                   "sample, the estimated core-hours and disk, and write them to OUT/plan.json")
+    p.add_argument("--plan-json", default=None, metavar="PATH",
+                   help="where --plan writes its JSON (default OUT/plan.json)")
     p.add_argument("--chunk-size", type=int, default=defaults.CHUNK, help=argparse.SUPPRESS)
 
 
@@ -67,17 +76,22 @@ def run(args) -> int:
         parse_address(args.cluster)
     from handsearch.design import exhaustive
 
+    if args.plan or args.plan_json:
+        return _plan(args)
     res = exhaustive.enumerate_space(args.space, args.out, args.jobs, args.top, args.seed, args.limit,
                                    progress=not args.no_progress, chunk_size=args.chunk_size,
                                    layout_timeout=args.layout_timeout or None,
                                    judge_limit=args.judge_limit, time_limit=args.time_limit,
-                                   cluster=args.cluster)
+                                   cluster=args.cluster, keep=args.keep)
     c, t = res.counts, res.timings
     cached = c["screened"] - c["screened_now"]
     print(f"{args.space}: {c['raw']} raw option combinations, {c['candidates']} candidates, "
           f"{c['screened']} unique layouts screened"
           + (f" ({c['screened_now']} now in {t['screen_s']:.1f} s, {cached} from the checkpoint)" if cached
-             else f" in {t['screen_s']:.1f} s") + f", {c['feasible']} feasible")
+             else f" in {t['screen_s']:.1f} s") + f", {c['feasible']} feasible"
+          + (f" ({c['kept']} kept: --keep top)" if "kept" in c else "")
+          + (f"; {c['best_screen_score_rows']} share the best screen score (histogram.csv)"
+             if c.get("best_screen_score_rows") else ""))
     print(f"refined: {c['finite_tested']} rows through the batched finite test ({c['finite_refuted']} overrated, "
           f"{t['finite_s']:.1f} s), {c['judged']} judged ({t['judge_s']:.1f} s), "
           f"top {c['top_full']} analysed in full ({t['full_s']:.1f} s)"
@@ -91,6 +105,21 @@ def run(args) -> int:
     for line in result_table(res.table, cols, wide=args.wide):
         print(line)
     wrote(f"{res.out}/", "ranked.csv, ranked.parquet, ranked.md, report.html, manifest.json, hands/, figures/")
+    return 0
+
+
+def _plan(args) -> int:
+    """``--plan``: print the plan, write its JSON; no run."""
+    from pathlib import Path
+
+    from handsearch.design.exhaustive import format_plan, plan, write_plan
+    from handsearch.design.space import load_space
+
+    p = plan(args.space, limit=args.limit, chunk_size=args.chunk_size, seed=args.seed)
+    for line in format_plan(p):
+        print(line)
+    path = args.plan_json or Path(args.out or Path("results") / load_space(args.space).name) / "plan.json"
+    wrote(str(write_plan(p, path)), "the plan (JSON)")
     return 0
 
 

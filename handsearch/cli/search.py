@@ -70,6 +70,12 @@ def _search_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--repair", action="store_true",
                    help="cut a damaged journal (OUT/study.log) off at its last good record, keeping a copy "
                         "beside it (study.log.torn-<time>), then resume")
+    p.add_argument("--cluster", default=None, metavar="ADDRESS",
+                   help="run the search workers as long-running tasks on a Dask cluster: tcp://HOST:PORT or local:N "
+                   "(one per worker thread; needs --storage that every worker reaches, and handsearch[cluster]); "
+                   "this command then rebuilds the outputs from the study (docs/cluster.md)")
+    p.add_argument("--cluster-workers", type=int, default=None, metavar="N",
+                   help="search workers on the cluster (default: one per worker thread)")
     p.add_argument("--batch", type=int, default=BATCH, help=argparse.SUPPRESS)
     p.add_argument("--heartbeat", type=int, default=30, help=argparse.SUPPRESS)
 
@@ -83,6 +89,8 @@ def run_search(args) -> int:
         raise HandsearchError(f"--sampler: unknown sampler {args.sampler!r} (expected one of {', '.join(SAMPLERS)})")
     if args.batch < 1 or args.heartbeat < 1:
         raise HandsearchError("--batch and --heartbeat must be >= 1")
+    if args.cluster is not None:
+        return _run_on_cluster(args)
     res = search(args.space, trials=args.trials, timeout=args.timeout, seed=args.seed, sampler=args.sampler,
                  storage=args.storage, study=args.study, out=args.out, jobs=args.jobs, progress=not args.no_progress,
                  top=args.top, batch=args.batch, heartbeat=args.heartbeat, local=args.local,
@@ -97,6 +105,23 @@ def run_search(args) -> int:
     if args.storage is None:
         print(f"browse the study offline: optuna-dashboard {res.out}/study.log   (pip install optuna-dashboard)",
               file=sys.stderr)
+    return 0
+
+
+def _run_on_cluster(args) -> int:
+    from handsearch.design.search.cluster import search_on_cluster
+
+    if args.repair:
+        raise HandsearchError("--repair runs on one machine: repair the journal without --cluster first")
+    table, counts, out, _ = search_on_cluster(
+        args.space, args.cluster, storage=args.storage, study=args.study, out=args.out, workers=args.cluster_workers,
+        trials=args.trials, timeout=args.timeout, seed=args.seed, sampler=args.sampler, top=args.top,
+        batch=args.batch, heartbeat=args.heartbeat, local=args.local, storage_retry=args.storage_retry)
+    print(f"{args.space}: {counts['workers']} search workers on {args.cluster}: {counts.get('trials', 0)} trials, "
+          f"{counts.get('distinct', 0)} distinct layouts, {counts.get('feasible', 0)} feasible; outputs rebuilt "
+          "from the study")
+    _print_table(table, args.wide)
+    wrote(f"{out}/", _OUTPUTS)
     return 0
 
 

@@ -18,8 +18,8 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from handsearch.cli import enumerate as enumerate_cli
+from handsearch.design import cluster as _cluster
 from handsearch.design import exhaustive as ec
-from handsearch.design.exhaustive import _cluster
 from handsearch.design.space import load_space
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -174,3 +174,108 @@ def test_a_scheduler_lost_mid_run_is_one_line_exit_2_and_resumes(ref, cluster, t
             p.wait()
     assert enumerate_cli.main(_cli(tmp_path, "--cluster", cluster.scheduler_address)) == 0
     _same(ref, tmp_path)
+
+
+# ---------------------------------------------------------------- bounded mode, the plan
+def _head(out: Path, n: int) -> list[str]:
+    return (out / "ranked.csv").read_text().splitlines()[: n + 1]
+
+
+def test_bounded_mode_gives_the_top_and_histogram_of_keep_all(ref, tmp_path):
+    # a depth this small makes the refinement need rows it did not keep: the chunks are screened again
+    run = ec.enumerate_space(SPACE, tmp_path, jobs=1, keep="top", depth=16, **RUN)
+    assert run.counts["depth"] > 16
+    assert _head(tmp_path, RUN["top"]) == _head(ref, RUN["top"])
+    assert (tmp_path / "histogram.csv").read_bytes() == (ref / "histogram.csv").read_bytes()
+    n = len(pd.read_csv(ref / "ranked.csv"))
+    assert run.counts["screened"] == n and run.counts["kept"] < n
+    hist = pd.read_csv(tmp_path / "histogram.csv")
+    assert hist["count"].sum() == n and run.counts["best_screen_score_rows"] == hist["count"].iloc[0]
+
+
+def test_bounded_mode_on_a_cluster_resumes_after_a_kill(ref, cluster, tmp_path, monkeypatch):
+    from handsearch.design.exhaustive import _bounded
+
+    monkeypatch.setattr(_bounded, "FOLD", 2)  # fold the checkpoint every 2 chunks
+    addr = cluster.scheduler_address
+    real = _bounded.Bounded.add
+    calls = {"n": 0}
+
+    class Killed(BaseException):
+        pass
+
+    def dying(self, *a, **k):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise Killed
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(_bounded.Bounded, "add", dying)
+    with pytest.raises(Killed):
+        ec.enumerate_space(SPACE, tmp_path, cluster=addr, keep="top", depth=256, **RUN)
+    assert (tmp_path / "checkpoint" / "state.json").exists()
+    monkeypatch.setattr(_bounded.Bounded, "add", real)
+    run = ec.enumerate_space(SPACE, tmp_path, cluster=addr, keep="top", depth=256, **RUN)
+    assert 0 < run.counts["screened_now"] < run.counts["screened"]
+    assert _head(tmp_path, RUN["top"]) == _head(ref, RUN["top"])
+    assert (tmp_path / "histogram.csv").read_bytes() == (ref / "histogram.csv").read_bytes()
+    assert not list((tmp_path / "checkpoint").glob("chunk-*.parquet"))  # all folded into the state
+
+
+def test_the_plan_counts_the_unique_layouts_of_the_run(ref, tmp_path, monkeypatch, capsys):
+    from handsearch.design.exhaustive import _plan
+
+    n = len(pd.read_csv(ref / "ranked.csv"))
+    path = tmp_path / "p.json"
+    assert enumerate_cli.main([SPACE, "--limit", str(RUN["limit"]), "--chunk-size", str(RUN["chunk_size"]),
+                               "--plan", "--plan-json", str(path)]) == 0
+    import json
+
+    p = json.loads(path.read_text())
+    assert p["unique"] == n and p["unique_exact"] and p["candidates"] == 194400 and p["chunks"] == CHUNKS
+    assert p["rate_per_core"] > 0
+    assert p["core_hours"] == pytest.approx(RUN["limit"] / p["rate_per_core"] / 3600, rel=1e-3)
+    assert "unique layouts after symmetries" in capsys.readouterr().out
+    # the whole space, its unique layouts estimated from 4096 candidates drawn: the interval holds the count
+    from handsearch.design import layouts
+
+    exact = layouts.counts(layouts.catalog(load_space(SPACE))).unique
+    monkeypatch.setattr(_plan, "EXACT_BELOW", 0)
+    monkeypatch.setattr(_plan, "UNIQUE_SAMPLE", 4096)
+    monkeypatch.setattr(_plan, "RATE_SAMPLE", 1)
+    monkeypatch.setattr(_plan, "RATE_ROWS", 1)
+    est = ec.plan(SPACE)
+    assert not est.unique_exact and est.unique_error > 0 and abs(est.unique - exact) <= est.unique_error
+    assert est.unique_error < 0.05 * exact and est.bytes_per_row > 0
+
+
+# ---------------------------------------------------------------- search on the cluster
+def test_search_workers_run_as_dask_tasks_on_a_shared_journal(cluster, tmp_path, capsys):
+    import optuna
+
+    from handsearch.cli import search as search_cli
+
+    journal = tmp_path / "shared" / "study.log"
+    journal.parent.mkdir()
+    rc = search_cli.main(["search_spaces/quickstart.yaml", "--cluster", cluster.scheduler_address, "--storage",
+                          str(journal), "--trials", "24", "--top", "2", "--batch", "4", "--out", str(tmp_path / "out"),
+                          "--no-progress"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "2 search workers" in out, out
+    from handsearch.design.search._optuna.storage import open_storage
+
+    st = open_storage(str(journal), tmp_path / "probe")
+    trials = optuna.load_study(study_name="quickstart", storage=st.storage).trials
+    done = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
+    assert len(done) == 24  # the study-wide cap, whatever the number of workers
+    assert len({t.system_attrs.get("hs:worker") for t in done}) == 2  # both workers took part
+    assert (tmp_path / "out" / "ranked.csv").exists() and (tmp_path / "out" / "report.html").exists()
+
+
+def test_search_on_a_remote_cluster_needs_a_shared_storage(cluster, tmp_path, capsys):
+    from handsearch.cli import search as search_cli
+
+    rc = search_cli.main(["search_spaces/quickstart.yaml", "--cluster", cluster.scheduler_address, "--trials", "4",
+                          "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "needs --storage" in err

@@ -39,17 +39,20 @@ Stages:
 Spaces with ``sample: N`` are sampled instead (N seeded random layouts, deduped by key).
 
 With ``cluster`` (``--cluster ADDRESS``), the same tasks run on a Dask cluster's workers and
-this process is the client: :class:`ClusterPool` (``_cluster``) has the pool's interface, the
+this process is the client: :class:`ClusterPool` (:mod:`handsearch.design.cluster`) has the pool's interface, the
 chunks stream into the client's checkpoint, and the table is the table of ``--jobs 1``.
 
 ``_tasks`` (the screen stage and the checkpoint), ``_refine`` (:class:`Refiner`), ``_cluster``
-(:class:`ClusterPool`), ``_run`` (:func:`enumerate_space`).
+(the screen's stream on a cluster; the pool: :mod:`handsearch.design.cluster`), ``_bounded``
+(bounded mode and the histogram), ``_plan`` (``--plan``), ``_run`` (:func:`enumerate_space`).
 """
 
 from __future__ import annotations
 
+from handsearch.design.cluster import ClusterMismatch, ClusterPool, ClusterUnavailable, parse_address
 from handsearch.design.defaults import CHUNK, LAYOUT_TIMEOUT
-from handsearch.design.exhaustive._cluster import ClusterMismatch, ClusterPool, ClusterUnavailable, parse_address
+from handsearch.design.exhaustive._bounded import KEEP_ALL_BELOW, default_depth, histogram
+from handsearch.design.exhaustive._plan import Plan, format_plan, plan, write_plan
 from handsearch.design.exhaustive._refine import (
            FINITE_BATCH,
            FINITE_BATCH_MAX,
@@ -64,15 +67,22 @@ __all__ = [
            "CHUNK",
            "FINITE_BATCH",
            "FINITE_BATCH_MAX",
+           "KEEP_ALL_BELOW",
            "LAYOUT_TIMEOUT",
            "SAMPLE_CHUNK",
            "WINDOW",
            "ClusterMismatch",
            "ClusterPool",
            "ClusterUnavailable",
+           "Plan",
            "Refiner",
            "RunSummary",
+           "default_depth",
            "enumerate_space",
+           "format_plan",
+           "histogram",
            "parse_address",
+           "plan",
            "top_warning",
+           "write_plan",
 ]

@@ -10,15 +10,25 @@ from typing import NamedTuple
 
 import pandas as pd
 
-from handsearch.core.files import ensure_dir
+from handsearch.core.files import atomic_write, ensure_dir
 from handsearch.design import export, layouts, ranking
+from handsearch.design.cluster import ClusterPool
 from handsearch.design.defaults import CHUNK, LAYOUT_TIMEOUT
-from handsearch.design.exhaustive._cluster import ClusterPool, screen_stream
+from handsearch.design.exhaustive._bounded import (
+    KEEP_ALL_BELOW,
+    Bounded,
+    default_depth,
+    histogram,
+    histogram_columns,
+    screen_and_refine,
+)
+from handsearch.design.exhaustive._cluster import screen_stream
 from handsearch.design.exhaustive._refine import Refiner, top_warning
 from handsearch.design.exhaustive._tasks import kernel_path, prepare_checkpoint, screen_stage, tasks
 from handsearch.design.screen import SCREEN_VERSION
 from handsearch.design.space import Space, load_space
 from handsearch.design.workers import Pool
+from handsearch.errors import HandsearchError
 from handsearch.report import tables
 
 log = logging.getLogger("handsearch.design.exhaustive")
@@ -63,6 +73,29 @@ def _counts(cat: layouts.Catalog, space: Space, ranked: pd.DataFrame, ref: Refin
         **ref.counts(ranked),
     }
     return counts
+
+
+def _histogram_counts(counts: dict, hist: pd.DataFrame | Bounded, ranked: pd.DataFrame, sp: Space, top: int,
+                      bounded: bool) -> pd.DataFrame:
+    """The histogram of every screened row's score tuple (bounded mode's, or that of the
+    table); ``counts`` gains ``best_screen_score_rows`` (rows sharing the best screen score
+    tuple), ``top_best_score_rows`` (rows of the top sharing the first row's tuple) and, in
+    bounded mode, the exact ``screened`` and ``feasible`` (the table holds the kept rows:
+    ``kept``)."""
+    if bounded:
+        counts.update(screened=hist.rows_total, kept=len(ranked), depth=hist.depth)
+        hist = hist.histogram()
+        counts["feasible"] = int(hist.loc[hist["feasible"].astype(bool), "count"].sum()) if len(hist) else 0
+        if sp.sample is None and counts.get("unique") is not None:
+            counts["unique"] = counts["screened"]
+    cols = histogram_columns(sp)
+    counts["best_screen_score_rows"] = int(hist["count"].iloc[0]) if len(hist) else 0
+    head = ranked.head(top)
+    if len(head):
+        best = head.iloc[0][cols].tolist()
+        counts["top_best_score_rows"] = int((head[cols] == best).all(axis=1).sum())
+    counts["top_rows"] = len(head)
+    return hist
 
 
 def _failed(ref: Refiner, screen_failed: dict[str, str]) -> list[dict]:
@@ -137,6 +170,8 @@ def enumerate_space(
     judge_limit: int | None = None,
     time_limit: float | None = None,
     cluster: str | None = None,
+    keep: str = "auto",
+    depth: int | None = None,
 ) -> RunSummary:
     """Screen every layout of the design-space file ``space``, rank, verify the top, write
     the outputs (see :mod:`handsearch.design.exhaustive`); returns the ranked table.
@@ -150,8 +185,15 @@ def enumerate_space(
     ``top_stable: false`` and ``stopped_by``, and every output warns.  ``progress`` draws
     progress bars on stderr (the command line's default).  ``cluster`` (``tcp://HOST:PORT``
     or ``local:N``) runs the tasks on a Dask cluster instead of ``jobs`` local processes
-    (:mod:`handsearch.design.exhaustive._cluster`): the same table.
+    (:mod:`handsearch.design.cluster`): the same table.  ``keep`` is ``all``
+    (every screened row in the table), ``top`` (bounded mode,
+    :mod:`handsearch.design.exhaustive._bounded`: the first ``depth`` rows of the screen
+    order, more when the refinement needs them) or ``auto`` (``top`` above
+    :data:`~handsearch.design.exhaustive._bounded.KEEP_ALL_BELOW` candidates); either way
+    ``histogram.csv`` counts every screened row's score tuple.
     """
+    if keep not in ("auto", "all", "top"):
+        raise HandsearchError(f"--keep must be one of auto, all, top, got {keep!r}")
     t0 = time.perf_counter()
     sp = load_space(space)
     run = _Run(space, sp, Path(out) if out is not None else Path("results") / sp.name, jobs,
@@ -168,13 +210,23 @@ def enumerate_space(
         run = run._replace(jobs=pool.jobs, cluster=cluster)
         stream = (lambda todo: screen_stream(pool, todo, ck)) if cluster else None
         path = kernel_path(pool)
+        bounded = keep == "top" or (keep == "auto" and total > KEEP_ALL_BELOW)
         prepare_checkpoint(ck, {"space": sp.digest, "seed": seed, "chunk_size": chunk_size, "limit": limit,
-                                "tasks": len(todo), "screen": SCREEN_VERSION, "kernels": path})
-        df, screened_now, streamed_now, t_screen, screen_failed = screen_stage(sp, todo, total, ck, pool, progress,
-                                                                               stream)
-        t2 = time.perf_counter()
-        ref = Refiner(sp, df, ck, pool, seed, top, progress, judge_limit, time_limit)
-        ranked = ref.refine()
+                                "tasks": len(todo), "screen": SCREEN_VERSION, "kernels": path,
+                                **({"keep": "top"} if bounded else {})})
+        if bounded:
+            bs, ref, ranked, t_screen = screen_and_refine(
+                sp, todo, total, ck, pool, progress, depth or default_depth(top), cluster is not None,
+                lambda rows: Refiner(sp, rows, ck, pool, seed, top, progress, judge_limit, time_limit), top)
+            screened_now, streamed_now, screen_failed, hist = bs.screened_now, bs.streamed_now, bs.failed, bs.state
+            t2 = time.perf_counter()
+        else:
+            df, screened_now, streamed_now, t_screen, screen_failed = screen_stage(sp, todo, total, ck, pool,
+                                                                                   progress, stream)
+            hist = histogram(df, sp)
+            t2 = time.perf_counter()
+            ref = Refiner(sp, df, ck, pool, seed, top, progress, judge_limit, time_limit)
+            ranked = ref.refine()
         ref.start_full(ranked)
         # the top is final (the full analysis repeats the judge's figures): its drawings
         # queue behind its full analyses
@@ -186,6 +238,7 @@ def enumerate_space(
 
         t3 = time.perf_counter()
         counts = _counts(cat, sp, ranked, ref, total, limit, screened_now, streamed_now)
+        hist = _histogram_counts(counts, hist, ranked, sp, top, bounded)
         failed = _failed(ref, screen_failed)
         counts["failed"] = len(failed)
         counts["screen_failed"] = len(screen_failed)
@@ -200,6 +253,7 @@ def enumerate_space(
         ranked.attrs["run"] = ranking.run_context(sp, seed)  # the report's question, meanings, seed
         export.write_outputs(ranked, out, f"handsearch enumerate {sp.name}", counts, details, warning=warning,
                              report=report)
+        atomic_write(out / "histogram.csv", hist.to_csv(index=False))
         versions = export.versions()
         pool.finish(drawing)  # the drawings' errors surface here
     timings = _timings(run, t0, t_cat, t_screen, screened_now, ref, t_full, time.perf_counter() - t3)
