@@ -1,4 +1,4 @@
-"""Layer 7, the benchmarks: what ``handsearch bench``, ``bench-search`` and ``bench-front``
+"""Layer 7, the benchmarks: what ``handsearch bench``, ``bench-search``, ``bench-front`` and ``bench-cluster``
 measure.  May import the layers below (core … design); the command line parses the options
 and prints what these functions return.  Nothing heavy (pandas, optuna) is imported until a
 benchmark runs.
@@ -8,7 +8,9 @@ One module per benchmark:
 * :mod:`~handsearch.bench.speed` -- the speed table: screen rates, a per-layout Pinocchio
   baseline, ``enumerate`` wall times, judge agreement, peak memory, the machine's speed;
 * :mod:`~handsearch.bench.search_quality` -- the guided search against an exhaustive ranking;
-* :mod:`~handsearch.bench.front` -- the search's Pareto front against a random sample's.
+* :mod:`~handsearch.bench.front` -- the search's Pareto front against a random sample's;
+* :mod:`~handsearch.bench.cluster` -- ``enumerate`` on a Dask ``LocalCluster`` against
+  ``--jobs``, and the client's memory in bounded mode.
 """
 
 from __future__ import annotations

@@ -42,7 +42,7 @@ whole). 'handsearch COMMAND --help' lists a command's options.
 def build_parser() -> argparse.ArgumentParser:
     # the command modules are imported here, not with the package, so that each can also
     # run on its own (``python -m handsearch.cli.bench``) without being imported twice
-    from handsearch.cli import bench, bench_front, bench_search, hand, urdf
+    from handsearch.cli import bench, bench_cluster, bench_front, bench_search, hand, urdf
     from handsearch.cli import enumerate as enumerate_cmd
     from handsearch.cli import search as search_cmd
 
@@ -62,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     urdf.add_parser(sub)
     bench_search.add_parser(sub)
     bench_front.add_parser(sub)
+    bench_cluster.add_parser(sub)
     return p
 
 

@@ -291,6 +291,19 @@ class ClusterPool:
             for f in list(ac.futures):
                 f.cancel()
 
+    def on_each_worker(self, fn: Callable, task) -> list:
+        """``fn(task)`` once on every worker connected now (each checks the client's version
+        and space file: a mismatch stops the run here, naming the worker); the results."""
+        try:
+            addrs = list(self.client.scheduler_info()["workers"])
+        except Exception as exc:
+            if _lost(exc):
+                raise self._unavailable(exc) from None
+            raise
+        futs = [self.client.submit(_call, self.ctx, fn, task, pure=False, workers=[a], allow_other_workers=True)
+                for a in addrs]
+        return [self._result(f) for f in futs]
+
     def queue(self, fn: Callable, tasks: Iterable) -> list:
         """Tasks run here by :meth:`finish` (the drawings: the outputs are the client's)."""
         return [(fn, t, None) for t in tasks]

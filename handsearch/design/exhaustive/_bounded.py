@@ -96,7 +96,7 @@ class BoundedTask(NamedTuple):
 
 
 def _order(df: pd.DataFrame, space: Space) -> pd.DataFrame:
-    return ranking.rank(df, space.rank_by, space.constraints)
+    return ranking.rank(df, space.rank_by, space.constraints, ties=False)
 
 
 def _strip(ranked: pd.DataFrame, columns) -> pd.DataFrame:

@@ -209,7 +209,7 @@ def enumerate_space(
     with _pool(run, cluster) as pool:
         run = run._replace(jobs=pool.jobs, cluster=cluster)
         stream = (lambda todo: screen_stream(pool, todo, ck)) if cluster else None
-        path = kernel_path(pool)
+        path = kernel_path(pool, todo[0] if todo else None)
         bounded = keep == "top" or (keep == "auto" and total > KEEP_ALL_BELOW)
         prepare_checkpoint(ck, {"space": sp.digest, "seed": seed, "chunk_size": chunk_size, "limit": limit,
                                 "tasks": len(todo), "screen": SCREEN_VERSION, "kernels": path,

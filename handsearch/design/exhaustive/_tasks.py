@@ -177,10 +177,28 @@ def _kernel_task(_=None) -> tuple[str, str | None]:
     return kernels.path(), kernels.fallback_notice()
 
 
-def kernel_path(pool: Pool) -> str:
+def _warm_task(task: ScreenTask) -> tuple[str, str | None]:
+    """A cluster worker's first task: one candidate screened (its imports and compiled
+    kernels loaded before the run's chunks come), then its kernel path."""
+    screen_task(task)
+    return _kernel_task()
+
+
+def kernel_path(pool: Pool, first: ScreenTask | None = None) -> str:
     """The screen's kernel path (:func:`handsearch.core.kernels.path`) where the screen runs:
-    here, or in a worker (its first task: the workers start meanwhile).  The numpy path is
-    said in one warning line."""
+    here, or in a worker (its first task: the workers start meanwhile).  On a cluster
+    (``pool.on_each_worker``), every worker screens the first candidate of ``first`` at once,
+    so that each is checked and warm before the chunks come.  The numpy path is said in one
+    warning line."""
+    each = getattr(pool, "on_each_worker", None)
+    if each is not None and first is not None and first.kind == "enum" and first.payload:
+        s, a, _ = first.payload[0]
+        got = each(_warm_task, first._replace(payload=((s, a, a + 1),)))
+        if got:
+            path, notice = got[0]
+            if notice:
+                log.warning("%s", notice)
+            return path
     path, notice = pool.submit(_kernel_task, None).result()
     if notice:
         log.warning("%s", notice)
