@@ -279,3 +279,25 @@ def test_search_on_a_remote_cluster_needs_a_shared_storage(cluster, tmp_path, ca
                           "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert rc == 2 and "needs --storage" in err
+
+
+@pytest.mark.slow
+def test_search_workers_on_a_cluster_share_a_postgresql_study(cluster, tmp_path, capsys):
+    import optuna
+
+    from handsearch.cli import search as search_cli
+    from tests.design.search.conftest import PgServer
+
+    server = PgServer()  # skips without the server binaries or psycopg2
+    try:
+        rc = search_cli.main(["search_spaces/quickstart.yaml", "--cluster", cluster.scheduler_address, "--storage",
+                              server.url, "--study", "night1", "--trials", "24", "--top", "2", "--batch", "4",
+                              "--heartbeat", "1", "--out", str(tmp_path), "--no-progress"])
+        out = capsys.readouterr().out
+        assert rc == 0 and "2 search workers" in out, out
+        trials = optuna.load_study(study_name="night1", storage=server.url).trials
+        done = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
+        assert len(done) == 24 and len({t.system_attrs.get("hs:worker") for t in done}) == 2
+        assert "postgresql" in (tmp_path / "manifest.json").read_text()
+    finally:
+        server.close()

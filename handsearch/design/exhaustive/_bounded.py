@@ -180,7 +180,10 @@ class Bounded:
         return self.rows.iloc[[self.depth - 1]].reset_index(drop=True)
 
     def add(self, index: int, kept: pd.DataFrame, h: pd.DataFrame, n: int | None = None) -> None:
-        """Merge chunk ``index``'s kept rows (its cut-off last, marked) and histogram."""
+        """Merge chunk ``index``'s kept rows (its cut-off last, marked) and histogram (once:
+        a chunk already merged is not counted again)."""
+        if index in self.done:
+            return
         cut = kept[_CUT].to_numpy(bool) if _CUT in kept.columns else np.zeros(len(kept), bool)
         rows = kept.loc[~cut].drop(columns=[_CUT], errors="ignore")
         if cut.any():

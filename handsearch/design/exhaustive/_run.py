@@ -210,7 +210,10 @@ def enumerate_space(
         run = run._replace(jobs=pool.jobs, cluster=cluster)
         stream = (lambda todo: screen_stream(pool, todo, ck)) if cluster else None
         path = kernel_path(pool, todo[0] if todo else None)
-        bounded = keep == "top" or (keep == "auto" and total > KEEP_ALL_BELOW)
+        # a sampled space keeps every row: its samples may repeat across chunks, deduped on the table
+        bounded = sp.sample is None and (keep == "top" or (keep == "auto" and total > KEEP_ALL_BELOW))
+        if keep == "top" and sp.sample is not None:
+            log.warning("--keep top: a sampled space (sample: %d) keeps every row", sp.sample)
         prepare_checkpoint(ck, {"space": sp.digest, "seed": seed, "chunk_size": chunk_size, "limit": limit,
                                 "tasks": len(todo), "screen": SCREEN_VERSION, "kernels": path,
                                 **({"keep": "top"} if bounded else {})})
