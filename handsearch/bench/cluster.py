@@ -11,6 +11,12 @@ and the client's peak memory in bounded mode as the space grows.
   ``LocalCluster`` started here, for each ``L``: the client's peak resident set (``wait4``'s
   ``ru_maxrss`` of that process alone: the workers are not its children).  Bounded mode
   should keep it flat as ``L`` grows.
+* **The merge alone** (:func:`merge_peak_rss`): the client's state of bounded mode
+  (:class:`~handsearch.design.exhaustive._bounded.Bounded`) fed the cut chunks of ``N``
+  candidates without screening them -- one real chunk's rows, given fresh keys and random
+  ``dexterity`` per chunk -- so that 10⁷ candidates take minutes, not hours; the peak RSS of
+  that process.  It leaves out the list of the run's chunks and the set of those done,
+  which grow with the space (a few hundred bytes per chunk).
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
-__all__ = ["client_peak_rss", "throughput"]
+__all__ = ["client_peak_rss", "merge_peak_rss", "throughput"]
 
 
 def throughput(space: str, workers: int = 2, limit: int | None = None, chunk_size: int | None = None,
@@ -85,3 +91,40 @@ def client_peak_rss(space: str, limits: list[int], workers: int = 2, chunk_size:
             out.append({"limit": limit, "keep": keep, "client_peak_rss_mb": round(ru.ru_maxrss / 1024, 1),
                         "wall_s": round(time.perf_counter() - t0, 1)})
     return out
+
+
+def merge_peak_rss(candidates: int, space: str = "search_spaces/two_finger.yaml", chunk_size: int | None = None,
+                   seed: int = 0) -> dict:
+    """Peak RSS (MB) of this process after merging ``candidates`` worth of synthetic chunks
+    into bounded mode's client state (see the module docstring; run it in a fresh process)."""
+    import resource
+
+    import numpy as np
+
+    from handsearch.design import layouts
+    from handsearch.design.defaults import CHUNK
+    from handsearch.design.exhaustive._bounded import Bounded, cut, default_depth, histogram
+    from handsearch.design.exhaustive._tasks import screen_task, tasks
+    from handsearch.design.space import load_space
+    from handsearch.design.workers import Pool
+
+    sp = load_space(space)
+    Pool(1, sp)
+    size = chunk_size or CHUNK
+    todo, _ = tasks(layouts.catalog(sp), seed, size, size)
+    base = screen_task(todo[0])
+    rng = np.random.default_rng(seed)
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="hs-bench-merge-") as tmp:
+        st = Bounded(sp, Path(tmp), default_depth(sp.top))
+        i = n = 0
+        while n < candidates:
+            df = base.assign(key=[f"{k}#{i}" for k in base["key"]], dexterity=rng.random(len(base)))
+            st.add(i, cut(df, sp, st.depth, st.threshold()), histogram(df, sp))
+            st.done.clear()  # the merged rows and histogram only (see the module docstring)
+            n += size
+            i += 1
+        rows = len(st.table())
+    return {"candidates": n, "chunks": i, "rows_kept": rows, "histogram_bins": len(st.hist),
+            "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+            "wall_s": round(time.perf_counter() - t0, 1)}

@@ -23,6 +23,9 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rss", type=int, nargs="+", default=None, metavar="L",
                    help="instead: the client's peak RSS of enumerate --keep top --limit L on a LocalCluster, "
                    "for each L (e.g. --rss 1000000 10000000)")
+    p.add_argument("--merge", type=int, nargs="+", default=None, metavar="N",
+                   help="instead: the peak RSS of bounded mode's client state merging N candidates' worth of "
+                   "synthetic chunks (no screen), each N in a fresh process (e.g. --merge 1000000 10000000)")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
 
 
@@ -42,6 +45,18 @@ def run(args) -> int:
 
     if args.workers < 1:
         raise HandsearchError(f"--workers must be >= 1, got {args.workers}")
+    if args.merge:
+        rows = [_merge_in_child(args.space, n, args.chunk_size) for n in args.merge]
+        if args.json:
+            print(json.dumps(rows))
+            return 0
+        for r in rows:
+            print(f"{args.space}: merge of {r['candidates']:,} candidates ({r['chunks']:,} chunks, {r['rows_kept']:,} "
+                  f"rows kept, {r['histogram_bins']} histogram bins): peak RSS {r['peak_rss_mb']:,.0f} MB "
+                  f"({r['wall_s']:.0f} s)")
+        if len(rows) > 1:
+            print(f"ratio last/first: {rows[-1]['peak_rss_mb'] / rows[0]['peak_rss_mb']:.2f} (target: at most 1.2)")
+        return 0
     if args.rss:
         rows = client_peak_rss(args.space, args.rss, args.workers, args.chunk_size)
         if args.json:
@@ -66,6 +81,18 @@ def run(args) -> int:
     print(f"  cluster/jobs throughput {r['ratio']:.2f} (target >= 0.9); ranked.csv "
           + ("identical" if r["identical"] else "DIFFERS"))
     return 0 if r["identical"] else 1
+
+
+def _merge_in_child(space: str, n: int, chunk_size: int | None) -> dict:
+    """:func:`~handsearch.bench.cluster.merge_peak_rss` in a fresh process (its own peak RSS)."""
+    import subprocess
+
+    code = ("import json, sys; from handsearch.bench.cluster import merge_peak_rss; "
+            f"print(json.dumps(merge_peak_rss({n}, {space!r}, {chunk_size!r})))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    if res.returncode:
+        raise HandsearchError(f"bench-cluster --merge {n} failed: {res.stderr.strip()[-300:]}")
+    return json.loads(res.stdout.strip().splitlines()[-1])
 
 
 def main(argv=None) -> int:

@@ -30,6 +30,7 @@ runs off its process's main thread, where no alarm can interrupt it (see docs/cl
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from itertools import islice
@@ -45,6 +46,7 @@ log = logging.getLogger("handsearch.design.cluster")
 __all__ = ["IN_FLIGHT", "ClusterMismatch", "ClusterPool", "ClusterUnavailable", "parse_address"]
 
 IN_FLIGHT = 4  #: screen tasks handed out per worker thread at a time
+CENSUS_S = 2.0  #: seconds between two counts of the cluster's workers
 CONNECT_S = 10  #: seconds to wait for the scheduler
 
 
@@ -183,24 +185,34 @@ class ClusterPool:
             self.close()
             raise ClusterUnavailable(f"--cluster {address}: cannot reach the Dask scheduler "
                                      f"({' '.join(str(exc).split()) or type(exc).__name__})") from None
-        self.jobs = max(1, self.threads())
-        if n is None and not self.client.scheduler_info().get("workers"):
+        self._seen: tuple[float, dict] | None = None
+        if n is None and not self.workers():
             log.warning("the scheduler at %s has no workers yet: the tasks wait for them", address)
 
     # -- the cluster
+    def _census(self) -> dict:
+        """Worker address -> threads, asked of the scheduler at most every :data:`CENSUS_S` seconds."""
+        now = time.monotonic()
+        if self._seen is None or now - self._seen[0] > CENSUS_S:
+            try:
+                self._seen = (now, dict(self.client.nthreads()))
+            except Exception as exc:  # noqa: BLE001 - a count for the window and the bar, never an error here
+                log.debug("worker census failed: %s", exc)
+                return self._seen[1] if self._seen else {}
+        return self._seen[1]
+
     def threads(self) -> int:
-        """The cluster's worker threads now."""
-        try:
-            return int(sum(w.get("nthreads", 1) for w in self.client.scheduler_info()["workers"].values()))
-        except Exception:  # noqa: BLE001 - a count for the progress bar, never an error
-            return 0
+        """The cluster's worker threads now (workers may join and leave during a run)."""
+        return int(sum(self._census().values()))
 
     def workers(self) -> int:
         """The cluster's workers now (the progress bar's)."""
-        try:
-            return len(self.client.scheduler_info()["workers"])
-        except Exception:  # noqa: BLE001 - a count for the progress bar, never an error
-            return 0
+        return len(self._census())
+
+    @property
+    def jobs(self) -> int:
+        """Worker threads now (at least 1): what the refinement splits its batches by."""
+        return max(1, self.threads())
 
     @property
     def parallel(self) -> bool:
@@ -269,23 +281,24 @@ class ClusterPool:
         from distributed import as_completed
 
         it = iter(tasks)
-        window = max(IN_FLIGHT * self.jobs, 2)
         pending: dict[str, object] = {}
+
+        def window() -> int:  # the cluster may grow or shrink during the run
+            return max(IN_FLIGHT * self.threads(), 2)
 
         def sub(t):
             f = self._submit(fn, t)
             pending[f.key] = t
             return f
 
-        ac = as_completed([sub(t) for t in islice(it, window)], loop=self.client.loop)
+        ac = as_completed([sub(t) for t in islice(it, window())], loop=self.client.loop)
         try:
             for fut in ac:
                 t = pending.pop(fut.key)
                 r = self._result(fut)
                 fut.release()
                 yield t, r
-                nxt = next(it, None)
-                if nxt is not None:
+                for nxt in islice(it, max(window() - len(pending), 0 if pending else 1)):
                     ac.add(sub(nxt))
         finally:
             for f in list(ac.futures):
@@ -295,7 +308,7 @@ class ClusterPool:
         """``fn(task)`` once on every worker connected now (each checks the client's version
         and space file: a mismatch stops the run here, naming the worker); the results."""
         try:
-            addrs = list(self.client.scheduler_info()["workers"])
+            addrs = list(self.client.nthreads())
         except Exception as exc:
             if _lost(exc):
                 raise self._unavailable(exc) from None

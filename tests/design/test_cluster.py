@@ -54,12 +54,41 @@ def ref(tmp_path_factory):
     return out
 
 
+#: a LocalCluster of 2 worker processes (one thread each) over TCP on loopback, in a process of
+#: its own: its processes (and multiprocessing's resource tracker) are not this one's children,
+#: which the tests of tests/design/test_orphans.py count
+_SERVE = """
+import sys, distributed
+with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", protocol="tcp",
+                              dashboard_address=None, silence_logs=50) as c:
+    print(c.scheduler_address, flush=True)
+    sys.stdin.read()  # until the test closes it
+"""
+
+
+class _Cluster:
+    def __init__(self, address: str) -> None:
+        self.scheduler_address = address
+
+
 @pytest.fixture(scope="module")
 def cluster():
-    """A LocalCluster of 2 worker processes (one thread each) over TCP on loopback."""
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  protocol="tcp", dashboard_address=None, silence_logs=50) as c:
-        yield c
+    """A LocalCluster of 2 worker processes over TCP on loopback (its ``scheduler_address``)."""
+    p = subprocess.Popen([sys.executable, "-c", _SERVE], cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
+                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        address = p.stdout.readline().strip()
+        assert address.startswith("tcp://127.0.0.1:"), address
+        with distributed.Client(address, set_as_default=False) as c:
+            c.wait_for_workers(2, timeout=60)
+        yield _Cluster(address)
+    finally:
+        p.stdin.close()
+        try:
+            p.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
 
 
 def _when_chunks(ck: Path, n: int, then, timeout: float = 120) -> threading.Thread:
@@ -301,3 +330,13 @@ def test_search_workers_on_a_cluster_share_a_postgresql_study(cluster, tmp_path,
         assert "postgresql" in (tmp_path / "manifest.json").read_text()
     finally:
         server.close()
+
+
+def test_bench_cluster_merge_keeps_the_depth(capsys):
+    from handsearch.cli import bench_cluster
+
+    assert bench_cluster.main(["--merge", "40000", "--chunk-size", "4096", "--json"]) == 0
+    import json
+
+    (r,) = json.loads(capsys.readouterr().out)
+    assert r["chunks"] == 10 and r["candidates"] == 40960 and 0 < r["rows_kept"] <= 16384 and r["peak_rss_mb"] > 0

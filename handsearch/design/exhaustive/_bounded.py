@@ -44,8 +44,8 @@ from handsearch.design.workers import Pool, state
 
 log = logging.getLogger("handsearch.design.exhaustive")
 
-__all__ = ["FOLD", "KEEP_ALL_BELOW", "Bounded", "BoundedTask", "default_depth", "histogram", "histogram_columns",
-           "screen_bounded"]
+__all__ = ["FOLD", "KEEP_ALL_BELOW", "Bounded", "BoundedTask", "cut", "default_depth", "histogram",
+           "histogram_columns", "screen_bounded"]
 
 KEEP_ALL_BELOW = 10_000_000  #: candidates up to which ``--keep auto`` keeps every row
 FOLD = 256  #: chunk results folded into the checkpoint's state at a time
@@ -103,25 +103,30 @@ def _strip(ranked: pd.DataFrame, columns) -> pd.DataFrame:
     return ranked[[c for c in columns]].reset_index(drop=True)
 
 
-def screen_bounded(bt: BoundedTask) -> tuple[int, pd.DataFrame, pd.DataFrame, int]:
-    """A chunk screened and cut (see the module docstring): its index, its kept rows with
-    the cut-off row last (column ``_cutoff`` true), its histogram and its row count."""
-    space = state().space
-    df = screen_task(bt.task)
-    h = histogram(df, space)
+def cut(df: pd.DataFrame, space: Space, depth: int, threshold: pd.DataFrame | None) -> pd.DataFrame:
+    """A chunk's rows cut (see the module docstring): the first ``depth`` of its screen order
+    that rank ahead of ``threshold``, then its best row dropped (column ``_cutoff`` true)."""
     n = len(df)
     if not n:
-        return bt.task.index, df.assign(**{_CUT: np.zeros(0, bool)}), h, 0
+        return df.assign(**{_CUT: np.zeros(0, bool)})
     cols = list(df.columns)
     ranked = _order(df, space)
-    keep = min(bt.depth, n)
-    if bt.threshold is not None and keep:
-        both = _order(pd.concat([ranked.head(keep)[cols], bt.threshold[cols]], ignore_index=True), space)
-        at = int(np.flatnonzero(both["key"].to_numpy() == bt.threshold["key"].iloc[0])[0])
+    keep = min(depth, n)
+    if threshold is not None and keep:
+        both = _order(pd.concat([ranked.head(keep)[cols], threshold[cols]], ignore_index=True), space)
+        at = int(np.flatnonzero(both["key"].to_numpy() == threshold["key"].iloc[0])[0])
         keep = min(keep, at)
     kept = _strip(ranked.head(keep + 1), cols)  # the cut-off row last (when there is one)
     kept[_CUT] = np.arange(len(kept)) == keep
-    return bt.task.index, kept, h, n
+    return kept
+
+
+def screen_bounded(bt: BoundedTask) -> tuple[int, pd.DataFrame, pd.DataFrame, int]:
+    """A chunk screened and cut (:func:`cut`): its index, its kept rows with the cut-off row
+    last, its histogram and its row count."""
+    space = state().space
+    df = screen_task(bt.task)
+    return bt.task.index, cut(df, space, bt.depth, bt.threshold), histogram(df, space), len(df)
 
 
 def screen_bounded_chunk(job: tuple[BoundedTask, Path]) -> tuple[int, int]:
