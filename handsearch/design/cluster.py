@@ -23,13 +23,16 @@ the checkpoint, and the same command resumes.
 ``ADDRESS`` is ``tcp://HOST:PORT`` (a running ``dask scheduler``), or ``local:N``: a
 ``LocalCluster`` of ``N`` worker processes of one thread each, on loopback.
 
-The per-layout time limit (``--layout-timeout``) is not enforced on a cluster: a Dask task
-runs off its process's main thread, where no alarm can interrupt it (see docs/cluster.md).
+The per-layout time limit (``--layout-timeout``) holds on a cluster too, for the tasks of
+one layout (:func:`per_layout`): a Dask task runs off its process's main thread, where no
+alarm can interrupt it, so a timer raises the timeout in the task's thread instead
+(:func:`_limited_here`).
 """
 
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
@@ -40,10 +43,12 @@ from typing import Self
 from handsearch.design.space import Space, load_space
 from handsearch.design.workers import Pool
 from handsearch.errors import HandsearchError
+from handsearch.errors import LayoutTimeout as _LayoutTimeout
 
 log = logging.getLogger("handsearch.design.cluster")
 
-__all__ = ["IN_FLIGHT", "ClusterMismatch", "ClusterPool", "ClusterUnavailable", "parse_address"]
+__all__ = ["IN_FLIGHT", "PER_LAYOUT", "ClusterMismatch", "ClusterPool", "ClusterUnavailable", "LayoutTimeout",
+           "parse_address", "per_layout"]
 
 IN_FLIGHT = 4  #: screen tasks handed out per worker thread at a time
 CENSUS_S = 2.0  #: seconds between two counts of the cluster's workers
@@ -135,9 +140,63 @@ def _ready(ctx: Context) -> None:
     _READY = ctx
 
 
+PER_LAYOUT = "handsearch_per_layout"  #: the attribute :func:`per_layout` sets on a task function
+
+
+def per_layout(fn: Callable) -> Callable:
+    """Mark ``fn`` as a task of one layout: on a cluster it runs under the per-layout time
+    limit (:func:`_limited_here`), as :func:`~handsearch.design.workers.limited` does in a
+    local pool's worker.  Returns ``fn``."""
+    setattr(fn, PER_LAYOUT, True)
+    return fn
+
+
+class LayoutTimeout(_LayoutTimeout):
+    """The per-layout time limit went off in a cluster worker's task thread (raised there by
+    :func:`_limited_here`, which can give it no arguments: its message says the limit)."""
+
+    limit: float = 0.0
+
+    def __init__(self, *args) -> None:
+        super().__init__(*(args or (f"ran past the per-layout time limit of {type(self).limit:g} s",)))
+
+
+def _limited_here(limit: float, fn: Callable, task):
+    """``fn(task)`` under a time limit in this thread (a Dask task runs off the main thread,
+    where no alarm can interrupt it): a timer raises :class:`LayoutTimeout` in this thread
+    when the limit passes (``PyThreadState_SetAsyncExc``: at its next Python instruction, so a
+    long C call is interrupted when it returns).  One raised as ``fn`` returns is cleared."""
+    import ctypes
+
+    LayoutTimeout.limit = limit
+    tid = ctypes.c_ulong(threading.get_ident())
+    lock, state = threading.Lock(), {"done": False, "fired": False}
+
+    def fire() -> None:
+        with lock:
+            if not state["done"]:
+                state["fired"] = True
+                ctypes.pythonapi.PyThreadState_SetAsyncExc(tid, ctypes.py_object(LayoutTimeout))
+
+    timer = threading.Timer(limit, fire)
+    timer.daemon = True
+    timer.start()
+    try:
+        return fn(task)
+    finally:
+        with lock:
+            state["done"] = True
+            if state["fired"]:  # not raised yet (fn returned first): cleared
+                ctypes.pythonapi.PyThreadState_SetAsyncExc(tid, None)
+        timer.cancel()
+
+
 def _call(ctx: Context, fn: Callable, task):
-    """A task on a worker: the worker checked and set up, then ``fn(task)``."""
+    """A task on a worker: the worker checked and set up, then ``fn(task)`` (a
+    :func:`per_layout` one under the per-layout time limit)."""
     _ready(ctx)
+    if ctx.timeout and getattr(fn, PER_LAYOUT, False):
+        return _limited_here(ctx.timeout, fn, task)
     return fn(task)
 
 

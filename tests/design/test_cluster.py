@@ -340,3 +340,25 @@ def test_bench_cluster_merge_keeps_the_depth(capsys):
 
     (r,) = json.loads(capsys.readouterr().out)
     assert r["chunks"] == 10 and r["candidates"] == 40960 and 0 < r["rows_kept"] <= 16384 and r["peak_rss_mb"] > 0
+
+
+@_cluster.per_layout
+def _spin(seconds: float) -> str:
+    """A task of one layout that computes for ``seconds`` (Python code: the timeout can stop it)."""
+    t0 = time.time()
+    try:
+        while time.time() - t0 < seconds:
+            sum(range(1000))
+        return "done"
+    except Exception as exc:  # as full_task records a failed layout
+        return f"{type(exc).__name__}: {exc}"
+
+
+def test_the_per_layout_time_limit_holds_on_a_cluster(cluster):
+    sp = load_space(SPACE)
+    with ec.ClusterPool(cluster.scheduler_address, SPACE, sp, 1.0) as pool:
+        t0 = time.time()
+        got = list(pool.map(_spin, [30, 0.1]))
+        assert time.time() - t0 < 20
+        assert got == ["LayoutTimeout: ran past the per-layout time limit of 1 s", "done"]
+        assert list(pool.map(len, [[1, 2]])) == [2]  # an unmarked task: no limit, the worker fine

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from handsearch.design import ranking
+from handsearch.design.cluster import per_layout
 from handsearch.design.judge import full_scores, judge_scores
 from handsearch.design.judge.cache import JudgeCache
 from handsearch.design.screen import finite_refuted
@@ -38,6 +39,7 @@ class FullTask(NamedTuple):
     fig: object = None
 
 
+@per_layout
 def full_task(task: FullTask) -> tuple[str, dict, object]:
     """:func:`~handsearch.design.judge.judge_scores` or
     :func:`~handsearch.design.judge.full_scores` of one layout, under the per-layout time
