@@ -350,7 +350,7 @@ def _spin(seconds: float) -> str:
         while time.time() - t0 < seconds:
             sum(range(1000))
         return "done"
-    except Exception as exc:  # as full_task records a failed layout
+    except Exception as exc:  # noqa: BLE001 - as full_task records a failed layout
         return f"{type(exc).__name__}: {exc}"
 
 
@@ -362,3 +362,13 @@ def test_the_per_layout_time_limit_holds_on_a_cluster(cluster):
         assert time.time() - t0 < 20
         assert got == ["LayoutTimeout: ran past the per-layout time limit of 1 s", "done"]
         assert list(pool.map(len, [[1, 2]])) == [2]  # an unmarked task: no limit, the worker fine
+
+
+@pytest.mark.slow
+def test_local_n_starts_its_own_cluster(ref, tmp_path):
+    # in a process of its own: the LocalCluster it starts is that process's children
+    res = subprocess.run([sys.executable, "-m", "handsearch", "enumerate", *_cli(tmp_path, "--cluster", "local:2")],
+                         cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True,
+                         timeout=300, check=False)
+    assert res.returncode == 0, res.stderr
+    _same(ref, tmp_path)
