@@ -309,9 +309,14 @@ def test_a_search_that_saw_every_layout_ranks_its_top_as_enumerate_does(tmp_path
     res = search(QS, trials=480, seed=0, sampler="random", out=tmp_path / "s", top=top, report=False)
     assert set(enum.head(top)["key"]) <= set(res.table["key"])  # the search drew enumerate's top
     cols = ["key", "object_dof", "uncontrollable_dof", "n_actuators", "primitives_met", "primitives", "motion"]
-    a = enum.head(top)[cols].reset_index(drop=True)
-    b = res.table.head(top)[cols].reset_index(drop=True)
-    pd.testing.assert_frame_equal(a, b)  # same judge, same meets, same order
+    # same judge, same meets, same places; within an exact tie enumerate lists by key, a search by trial
+    assert enum.head(top)["place"].tolist() == res.table.head(top)["place"].tolist()
+    a = enum.head(top)[cols + ["place"]].sort_values(["place", "key"]).reset_index(drop=True)
+    b = res.table.head(top)[cols + ["place"]].sort_values(["place", "key"]).reset_index(drop=True)
+    pd.testing.assert_frame_equal(a, b)
+    tied = res.table.head(top)
+    for _, grp in tied.groupby("place"):
+        assert grp["trial"].is_monotonic_increasing
 
 
 @pytest.mark.parametrize("edit,key,rule", [
