@@ -120,9 +120,10 @@ def _rate(cat, todo: list[ScreenTask], seed: int, unique: int, total: int) -> tu
         t0 = time.perf_counter()
         frames.append(screen_task(t))
         t1 = time.perf_counter()
-        L = layouts.chunk_layouts(cat, layouts.Chunk(t.index, t.payload))
-        if len(L):
-            layouts.canonical_mask(cat, L)
+        if t.kind == "enum":  # a sampled space draws distinct layouts: no dedupe to time apart
+            L = layouts.chunk_layouts(cat, layouts.Chunk(t.index, t.payload))
+            if len(L):
+                layouts.canonical_mask(cat, L)
         t_dedupe += time.perf_counter() - t1
         t_all += t1 - t0
         cands += t.size
