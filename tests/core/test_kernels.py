@@ -313,6 +313,7 @@ import sys
 import numpy as np
 from handsearch.design import layouts, ranking
 from handsearch.design.screen import screen
+from handsearch.design.screen._range_estimate import estimate
 from handsearch.design.space import load_space
 cat = layouts.catalog(load_space("search_spaces/two_finger.yaml"))
 out = {}
@@ -320,8 +321,12 @@ for f, L in layouts.sample_layouts(cat, 2500, 5).items():
     L = np.unique(L, axis=0)
     r = screen(cat, L, seed=1)
     for name in r.__dataclass_fields__:
-        out[name] = getattr(r, name)
+        if isinstance(getattr(r, name), np.ndarray):
+            out[name] = getattr(r, name)
     ranking.screen_table(cat, L, r).to_parquet(sys.argv[1] + ".parquet")
+    # the batched range estimate calls no BLAS either: the same floats under every kernel
+    for c, v in estimate(cat, L[:400], ("lift", "twist"), met=r.primitives[:400]).items():
+        out["est_" + c] = v
 np.savez(sys.argv[1], **out)
 """
 
