@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
+from handsearch.design.screen._range_estimate import RANGE_DIGITS, round_range
 from handsearch.design.space import Space
 from handsearch.design.space.library import range_unit
 from handsearch.model.spec import HandSpec
@@ -23,14 +22,8 @@ from handsearch.model.spec import HandSpec
 __all__ = ["RANGE_DIGITS", "apply_requirements", "range_scores"]
 
 
-RANGE_DIGITS = 6  #: significant digits of a range column (stable text in the CSV)
-
-
 def _round(x: float) -> float:
-    x = float(x)
-    if x == 0 or not math.isfinite(x):
-        return x
-    return float(np.format_float_positional(x, precision=RANGE_DIGITS, unique=False, fractional=False, trim="k"))
+    return round_range(float(x))
 
 
 def range_scores(hand: HandSpec, space: Space, met: set[str] | None = None, seed: int = 0,

@@ -41,7 +41,7 @@ from handsearch.design.layouts import Catalog
 from handsearch.design.screen._arrays import choice_arrays, scaled_twists
 from handsearch.model.spec import JointType
 
-__all__ = ["RANGE_DIGITS", "choice_limits", "estimate"]
+__all__ = ["RANGE_DIGITS", "choice_limits", "estimate", "round_range"]
 
 RANGE_DIGITS = 6  #: significant digits of a range column (the judge's)
 ROTATION_TOL = math.radians(0.1)  #: where a rotation's end is located (radians)
@@ -74,11 +74,20 @@ def choice_limits(cat: Catalog) -> tuple[np.ndarray, np.ndarray]:
     return got
 
 
+def round_range(x: float) -> float:
+    """A range figure as its columns hold it: :data:`RANGE_DIGITS` significant digits (stable
+    text in the CSV); 0, infinities and NaN as they are.
+
+    >>> round_range(12.3456789), round_range(-0.000123456789)
+    (12.3457, -0.000123457)
+    """
+    if x == 0 or not math.isfinite(x):
+        return x
+    return float(np.format_float_positional(x, precision=RANGE_DIGITS, unique=False, fractional=False, trim="k"))
+
+
 def _round(x: np.ndarray) -> np.ndarray:
-    return np.array([v + 0.0 if v == 0 or not math.isfinite(v) else  # + 0.0: no "-0" in a table
-                     float(np.format_float_positional(v, precision=RANGE_DIGITS, unique=False, fractional=False,
-                                                      trim="k"))
-                     for v in np.asarray(x, float).tolist()])
+    return np.array([round_range(v) + 0.0 for v in np.asarray(x, float).tolist()])  # + 0.0: no "-0" in a table
 
 
 def estimate(cat: Catalog, L: np.ndarray, names: tuple[str, ...], met: np.ndarray | None = None,

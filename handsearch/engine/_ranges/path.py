@@ -245,10 +245,9 @@ def _end(chain: Chain, state: State, twist: np.ndarray, tol: float, base: Baseli
             return None
         return cand
 
-    if failed is not None:  # a trial of this size failed: is it the end, and where in it?
-        if solve(failed) is not None:
-            return None  # Newton closes it: the step was only too long for the predictor
-        lo, best, hi = 0.0, state, failed
+    def bisect(lo, best, hi):
+        """The last state that closes, ``solve`` bisected between ``lo`` (closes: ``best``) and
+        ``hi`` (does not) to ``tol / 8``."""
         while hi - lo > tol / 8:
             mid = (lo + hi) / 2
             got = solve(mid)
@@ -256,7 +255,12 @@ def _end(chain: Chain, state: State, twist: np.ndarray, tol: float, base: Baseli
                 hi = mid
             else:
                 lo, best = mid, got
-        return best, Stop("reach")
+        return best
+
+    if failed is not None:  # a trial of this size failed: is it the end, and where in it?
+        if solve(failed) is not None:
+            return None  # Newton closes it: the step was only too long for the predictor
+        return bisect(0.0, state, failed), Stop("reach")
     lo, best, hi = 0.0, state, tol / 8
     while True:
         got = solve(hi)
@@ -266,14 +270,7 @@ def _end(chain: Chain, state: State, twist: np.ndarray, tol: float, base: Baseli
         if hi >= 4 * tol:
             return state, Stop("singular")
         hi *= 2
-    while hi - lo > tol / 8:
-        mid = (lo + hi) / 2
-        got = solve(mid)
-        if got is None:
-            hi = mid
-        else:
-            lo, best = mid, got
-    return best, Stop("reach")
+    return bisect(lo, best, hi), Stop("reach")
 
 
 def _advance(chain: Chain, s0: State, twist: np.ndarray, t: float, tol: float, gain: float) -> State | None:
