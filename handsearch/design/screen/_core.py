@@ -77,7 +77,7 @@ def screen(cat: Catalog, L: np.ndarray, seed: int = 0, perturb: bool = True, row
     est = None
     one = cat.space.range_needs()[0] if ranges else ()
     if one:
-        est = estimate(cat, L, one, met=prims)
+        est = estimate(cat, L, one, met=prims, arrays=(tw, scale, valid))
         prims = prims.copy()
         for k, p in enumerate(cat.space.primitives):
             if p.min_range is not None and f"range_{p.name}" in est:

@@ -91,13 +91,14 @@ def _round(x: np.ndarray) -> np.ndarray:
 
 
 def estimate(cat: Catalog, L: np.ndarray, names: tuple[str, ...], met: np.ndarray | None = None,
-             limits: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+             limits: tuple[np.ndarray, np.ndarray] | None = None, arrays: tuple | None = None) -> dict[str, np.ndarray]:
     """The range columns of layouts ``L`` ``(B, m)`` for the one-parameter primitives ``names``
     (of the space's primitives): ``{range_<p>, range_<p>_minus, range_<p>_plus: (B,)}``.
 
     ``met`` ``(B, n_primitives)``: the rows that meet each primitive at first order (the
     others are 0 without a march; default: march every row); ``limits``: per-choice limits
-    (default :func:`choice_limits`, the space's).
+    (default :func:`choice_limits`, the space's); ``arrays``: the batch's
+    :func:`~handsearch.design.screen._arrays.scaled_twists` when the caller has them (the screen).
     """
     L = np.asarray(L, dtype=np.int64)
     ca = choice_arrays(cat)
@@ -108,7 +109,7 @@ def estimate(cat: Catalog, L: np.ndarray, names: tuple[str, ...], met: np.ndarra
         for n in names:
             out[f"range_{n}"] = out[f"range_{n}_minus"] = out[f"range_{n}_plus"] = np.zeros(0)
         return out
-    tw, scale, valid = scaled_twists(cat, ca, L)
+    tw, scale, valid = scaled_twists(cat, ca, L) if arrays is None else arrays
     tw = tw * valid[..., None]
     clo, chi = choice_limits(cat) if limits is None else limits
     lo, hi = clo[L], chi[L]
